@@ -1,0 +1,31 @@
+// The camera array seen from a shader (hrtgl/cameras.py is the reference):
+// view n sits at offset x_n = (n - (N-1)/2) * spacing along the centre camera's
+// right axis, and every view shares the zero-parallax window (half extents
+// zpp_half at distance zero_parallax).
+
+uniform int n_views;
+uniform float spacing;
+uniform float zero_parallax;
+uniform vec2 zpp_half;          // ZPP window half width, half height (scene units)
+uniform vec3 cam_position;      // the centre camera
+uniform vec3 cam_right;
+uniform vec3 cam_up;
+uniform vec3 cam_forward;
+uniform float near_plane;
+uniform float far_plane;
+
+float view_offset(int n) {
+    return (float(n) - 0.5 * float(n_views - 1)) * spacing;
+}
+
+vec3 view_eye(int n) {
+    return cam_position + cam_right * view_offset(n);
+}
+
+// World position of the surface seen at pixel centre px of view n, at view depth z.
+vec3 view_point(vec3 eye, int n, vec2 px_center, vec2 size, float z) {
+    vec2 zpp = -zpp_half + px_center / size * 2.0 * zpp_half;
+    zpp.x -= view_offset(n);
+    vec2 xy = zpp * (z / zero_parallax);
+    return eye + cam_right * xy.x + cam_up * xy.y + cam_forward * z;
+}

@@ -1,0 +1,81 @@
+#version 430
+// Stage 2b: hole filling. A pixel no reference reached (a hole) takes the key of a
+// reached neighbour in its row and, where the fill interpolates, a link to the other
+// neighbour with the weight of seed Eq. 5: V = (d_r V_l + d_l V_r) / (d_l + d_r),
+// applied to the G-buffer attributes when the pixel is shaded (common_dense.glsl).
+// FILL_MODE == FILL_LINEAR: interpolate between the nearest reached pixels left and
+//   right (a hole next to the background takes the nearer side).
+// FILL_MODE == FILL_BACKGROUND: depth-aware (OpenDIBR / RVS style): a hole between two
+//   surfaces at different depths is disoccluded background and takes the farther side;
+//   between two pixels of one surface it interpolates as above.
+// One invocation per (row, view), one pass over the row; 8 bytes per dense pixel:
+// the key (r32ui) and the link (r32ui: signed offset to the partner << 16 | weight).
+layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
+
+#include "common_keys.glsl"
+
+layout(r32ui, binding = KEY_IMAGE) uniform coherent uimage2DArray dense_keys;
+layout(r32ui, binding = LINK_IMAGE) uniform writeonly uimage2DArray dense_links;
+layout(std430, binding = STATS_BUFFER) buffer Stats { uint holes; uint unfilled; };
+
+uint make_link(int offset, float t) {
+    return (uint(offset) << 16) | uint(clamp(round(t * 65535.0), 1.0, 65534.0));
+}
+
+void fill_run(int y, int v, int start, int end, int left, int right) {
+    // pixels start .. end-1 are holes; left / right: the reached pixels around them, or -1
+    uint kl = left >= 0 ? imageLoad(dense_keys, ivec3(left, y, v)).r : EMPTY_KEY;
+    uint kr = right >= 0 ? imageLoad(dense_keys, ivec3(right, y, v)).r : EMPTY_KEY;
+    bool bl = key_depth(kl) == DEPTH_MAX;   // background (or no pixel at all)
+    bool br = key_depth(kr) == DEPTH_MAX;
+    bool interpolate = left >= 0 && right >= 0 && !bl && !br;
+#if FILL_MODE == FILL_BACKGROUND
+    bool same_surface = abs(int(key_depth(kl)) - int(key_depth(kr))) <= SAME_SURFACE_BINS;
+    interpolate = interpolate && same_surface;
+    uint farther = key_depth(kl) >= key_depth(kr) ? kl : kr;
+#endif
+    for (int x = start; x < end; ++x) {
+        uint key;
+        uint link = 0u;
+        int dl = x - left;
+        int dr = right - x;
+        if (left < 0) {
+            key = kr;
+        } else if (right < 0) {
+            key = kl;
+        } else if (interpolate) {
+            key = kl;
+            link = make_link(right - x, float(dl) / float(dl + dr));
+        } else {
+#if FILL_MODE == FILL_BACKGROUND
+            key = (bl || br) ? (bl ? kl : kr) : farther;
+#else
+            key = dl <= dr ? kl : kr;
+#endif
+        }
+        imageStore(dense_keys, ivec3(x, y, v), uvec4(key));
+        imageStore(dense_links, ivec3(x, y, v), uvec4(link));
+    }
+}
+
+void main() {
+    int row = int(gl_GlobalInvocationID.x);
+    if (row >= VIEW_H * N_VIEWS) return;
+    int y = row % VIEW_H;
+    int v = row / VIEW_H;
+    int left = -1;
+    uint holes_here = 0u;
+    for (int x = 0; x < VIEW_W; ++x) {
+        uint key = imageLoad(dense_keys, ivec3(x, y, v)).r;
+        if (key != EMPTY_KEY) {
+            if (x - left > 1) fill_run(y, v, left + 1, x, left, x);
+            imageStore(dense_links, ivec3(x, y, v), uvec4(0u));
+            left = x;
+        } else {
+            holes_here += 1u;
+        }
+    }
+    if (left < VIEW_W - 1) fill_run(y, v, left + 1, VIEW_W, left, -1);
+    if (holes_here > 0u) atomicAdd(holes, holes_here);
+    if (left < 0) atomicAdd(unfilled, uint(VIEW_W));
+}

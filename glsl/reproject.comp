@@ -1,0 +1,36 @@
+#version 430
+// Stage 2a: forward-warp every reference pixel into every target view along its row
+// (method notes: shift = dx * (1 - d_h / z) * W / w_zpp pixels), resolving overlaps
+// with imageAtomicMin on the packed depth key. One invocation per reference pixel.
+layout(local_size_x = WG_X, local_size_y = WG_Y, local_size_z = 1) in;
+
+#include "common_gbuffer.glsl"
+#include "common_camera.glsl"
+#include "common_keys.glsl"
+
+uniform sampler2DArray ref_depth;
+layout(r32ui, binding = KEY_IMAGE) uniform coherent uimage2DArray dense_keys;
+layout(std430, binding = RANK_BUFFER) readonly buffer Ranks { uint rank_of_ref[]; };  // [view * N_REFS + ref]
+uniform int ref_view[N_REFS];      // camera index of each reference
+uniform ivec2 view_size;
+uniform float px_per_unit;         // W / w_zpp
+
+void main() {
+    ivec3 g = ivec3(gl_GlobalInvocationID);
+    if (g.x >= view_size.x || g.y >= view_size.y) return;
+    float d = texelFetch(ref_depth, g, 0).r;
+    bool background = d <= 0.0;
+    float z = background ? far_plane : linear_depth(d, near_plane, far_plane);
+    // Nothing drawn = infinitely far: it moves with the full camera shift.
+    float factor = background ? px_per_unit : (1.0 - zero_parallax / z) * px_per_unit;
+    uint dbin = background ? DEPTH_MAX : depth_bin(z, near_plane, far_plane);
+    float x_ref = view_offset(ref_view[g.z]);
+    float center = float(g.x) + 0.5;
+    for (int v = 0; v < N_VIEWS; ++v) {
+        float x = floor(center + (view_offset(v) - x_ref) * factor);
+        if (!(x >= 0.0 && x < float(view_size.x))) continue;   // also rejects NaN
+        int tx = int(x);
+        uint key = make_key(dbin, rank_of_ref[v * N_REFS + g.z], uint(g.x));
+        imageAtomicMin(dense_keys, ivec3(tx, g.y, v), key);
+    }
+}

@@ -1,0 +1,227 @@
+"""The camera array (paper Eqs. 1-2, as fixed by the method notes).
+
+All N cameras share the centre camera's orientation. Camera n sits at
+``x_n = (n - (N-1)/2) * d`` along the centre camera's right axis and has an
+off-axis (sheared) frustum whose zero-parallax plane (ZPP) window, at
+distance ``d_h``, is the same in every view. Depth is reversed-Z on [0, 1]
+(near -> 1, far -> 0; see gl.set_reversed_z). Matrices are float64 numpy in
+the column-vector convention (``clip = P @ V @ world``); pyrr builds the
+look-at matrix in its row-vector convention and is transposed once here.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+import pyrr
+
+from .errors import HrtglError
+from .scene import Camera, Scene
+
+MAX_VIEWS = 2048   # llvmpipe's (and common GPUs') GL_MAX_ARRAY_TEXTURE_LAYERS
+MAX_REFS = 64
+
+
+def spacing_from_angle(angle_deg: float, zero_parallax: float, views: int) -> float:
+    """Eq. 2: d = 2 d_h tan(theta/2) / (N-1) for odd N, / N for even N; 0 for N = 1."""
+    if views <= 1:
+        return 0.0
+    div = views - 1 if views % 2 else views
+    return 2.0 * zero_parallax * math.tan(math.radians(angle_deg) / 2.0) / div
+
+
+def angle_from_spacing(spacing: float, zero_parallax: float, views: int) -> float:
+    """Inverse of Eq. 2, in degrees."""
+    if views <= 1:
+        return 0.0
+    div = views - 1 if views % 2 else views
+    return math.degrees(2.0 * math.atan(spacing * div / (2.0 * zero_parallax)))
+
+
+def reference_indices(views: int, refs: int) -> tuple[int, ...]:
+    """M reference cameras spread evenly over the array, first and last included."""
+    if refs == 1:
+        return ((views - 1) // 2,)
+    return tuple(int(round(i * (views - 1) / (refs - 1))) for i in range(refs))
+
+
+@dataclass(frozen=True)
+class Rig:
+    """A fully resolved rig. Distances in scene units, angle in degrees, size in pixels."""
+    views: int
+    refs: int
+    zero_parallax: float
+    spacing: float
+    viewing_angle: float
+    view_size: tuple[int, int]
+
+    @property
+    def ref_views(self) -> tuple[int, ...]:
+        return reference_indices(self.views, self.refs)
+
+    def with_changes(self, **changes) -> "Rig":
+        """A copy with some values changed; angle and spacing stay consistent."""
+        rig = replace(self, **changes)
+        if "spacing" in changes and "viewing_angle" not in changes:
+            rig = replace(rig, viewing_angle=angle_from_spacing(rig.spacing, rig.zero_parallax, rig.views))
+        else:
+            rig = replace(rig, spacing=spacing_from_angle(rig.viewing_angle, rig.zero_parallax, rig.views))
+        return rig
+
+
+def resolve_rig(scene: Scene, display, views=None, refs=None, zero_parallax=None,
+                viewing_angle=None, spacing=None, view_size=None) -> Rig:
+    """Precedence: explicit arguments (the CLI) > the scene's [rig] > the display profile."""
+    spec = scene.rig
+    cam = scene.camera
+
+    def pick(arg, from_scene, from_display):
+        return arg if arg is not None else (from_scene if from_scene is not None else from_display)
+
+    n = int(pick(views, spec.views, display.views))
+    if not 1 <= n <= MAX_VIEWS:
+        raise HrtglError(f"views = {n}: must be in 1..{MAX_VIEWS} (the GL texture-array layer limit)")
+    m = int(pick(refs, spec.refs, display.refs))
+    if not 1 <= m <= min(n, MAX_REFS):
+        raise HrtglError(f"refs = {m}: must be in 1..{min(n, MAX_REFS)} (at most views = {n})")
+    d_h = pick(zero_parallax, spec.zero_parallax, None)
+    if d_h is None:
+        d_h = float(np.linalg.norm(np.subtract(cam.target, cam.position)))
+    if not (math.isfinite(d_h) and d_h > cam.near):
+        raise HrtglError(f"zero_parallax = {d_h:g}: must be greater than the near plane ({cam.near:g})")
+    size = tuple(pick(view_size, spec.view_size, display.view_size))
+    if not all(16 <= s <= 16384 for s in size):
+        raise HrtglError(f"view size {size[0]}x{size[1]}: each side must be in 16..16384")
+    if spacing is None and viewing_angle is None and spec.spacing is not None:
+        spacing = spec.spacing
+    if spacing is not None:
+        if not (math.isfinite(spacing) and spacing >= 0):
+            raise HrtglError(f"spacing = {spacing:g}: must be >= 0")
+        angle = angle_from_spacing(spacing, d_h, n)
+    else:
+        angle = float(pick(viewing_angle, spec.viewing_angle, display.viewing_angle))
+        if not (math.isfinite(angle) and 0.0 <= angle < 180.0):
+            raise HrtglError(f"viewing_angle = {angle:g}: must be in [0, 180) degrees")
+        spacing = spacing_from_angle(angle, d_h, n)
+    rig = Rig(views=n, refs=m, zero_parallax=float(d_h), spacing=float(spacing),
+              viewing_angle=float(angle), view_size=(int(size[0]), int(size[1])))
+    check_rig(rig, cam)
+    return rig
+
+
+MAX_TEXTURE_BYTES = 2 ** 31   # llvmpipe's per-texture limit
+
+
+def check_rig(rig: Rig, cam: Camera) -> None:
+    """Raise HrtglError for a rig the renderer cannot run (ranges, GL limits)."""
+    if not 1 <= rig.views <= MAX_VIEWS:
+        raise HrtglError(f"views = {rig.views}: must be in 1..{MAX_VIEWS} (the GL texture-array layer limit)")
+    if not 1 <= rig.refs <= min(rig.views, MAX_REFS):
+        raise HrtglError(f"refs = {rig.refs}: must be in 1..{min(rig.views, MAX_REFS)} (at most views = {rig.views})")
+    if not (math.isfinite(rig.zero_parallax) and rig.zero_parallax > cam.near):
+        raise HrtglError(f"zero_parallax = {rig.zero_parallax:g}: must be greater than the near plane ({cam.near:g})")
+    if not (math.isfinite(rig.viewing_angle) and 0.0 <= rig.viewing_angle < 180.0):
+        raise HrtglError(f"viewing_angle = {rig.viewing_angle:g}: must be in [0, 180) degrees")
+    w, h = rig.view_size
+    if not (16 <= w <= 16384 and 16 <= h <= 16384):
+        raise HrtglError(f"view size {w}x{h}: each side must be in 16..16384")
+    layer_bytes = w * h * 4
+    if rig.views * layer_bytes > MAX_TEXTURE_BYTES:
+        most = MAX_TEXTURE_BYTES // layer_bytes
+        raise HrtglError(f"views = {rig.views} at {w}x{h}: a 4-byte-per-pixel view array would exceed the "
+                         f"2 GiB texture limit; at most {most} views at this size")
+
+
+class CameraArray:
+    """Per-view matrices and eye positions for a centre camera and a rig."""
+
+    def __init__(self, camera: Camera, rig: Rig):
+        self.camera = camera
+        self.rig = rig
+        pos = np.asarray(camera.position, dtype=np.float64)
+        target = np.asarray(camera.target, dtype=np.float64)
+        forward = target - pos
+        forward /= np.linalg.norm(forward)
+        right = np.cross(forward, camera.up)
+        right /= np.linalg.norm(right)
+        up = np.cross(right, forward)
+        self.position, self.target = pos, target
+        self.forward, self.right, self.up = forward, right, up
+        w, h = rig.view_size
+        self.aspect = w / h
+        self.half_h = rig.zero_parallax * math.tan(math.radians(camera.fov_y) / 2.0)
+        self.half_w = self.half_h * self.aspect
+        n = rig.views
+        self.offsets = (np.arange(n, dtype=np.float64) - (n - 1) / 2.0) * rig.spacing
+
+    @property
+    def zpp_width(self) -> float:
+        return 2.0 * self.half_w
+
+    def eye(self, n: int) -> np.ndarray:
+        return self.position + self.offsets[n] * self.right
+
+    def view_matrix(self, n: int) -> np.ndarray:
+        """World -> camera n (parallel axes; same orientation for every n)."""
+        shift = self.offsets[n] * self.right
+        m = pyrr.matrix44.create_look_at(self.position + shift, self.target + shift, self.up)
+        return np.asarray(m, dtype=np.float64).T
+
+    def projection(self, n: int) -> np.ndarray:
+        """Sheared frustum sharing the ZPP window; reversed-Z depth on [0, 1]."""
+        near, far, d_h = self.camera.near, self.camera.far, self.rig.zero_parallax
+        x = self.offsets[n]
+        s = near / d_h
+        l, r = (-self.half_w - x) * s, (self.half_w - x) * s
+        b, t = -self.half_h * s, self.half_h * s
+        p = np.zeros((4, 4))
+        p[0, 0] = 2 * near / (r - l)
+        p[0, 2] = (r + l) / (r - l)
+        p[1, 1] = 2 * near / (t - b)
+        p[1, 2] = (t + b) / (t - b)
+        p[2, 2] = near / (far - near)
+        p[2, 3] = near * far / (far - near)
+        p[3, 2] = -1.0
+        return p
+
+    def view_projection(self, n: int) -> np.ndarray:
+        return self.projection(n) @ self.view_matrix(n)
+
+    def project(self, n: int, points) -> tuple[np.ndarray, np.ndarray]:
+        """World points (K, 3) -> (pixel xy (K, 2) with y up from the bottom edge, view depth z (K,))."""
+        pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        clip = np.c_[pts, np.ones(len(pts))] @ self.view_projection(n).T
+        ndc = clip[:, :2] / clip[:, 3:4]
+        w, h = self.rig.view_size
+        px = np.c_[(ndc[:, 0] + 1) * 0.5 * w, (ndc[:, 1] + 1) * 0.5 * h]
+        return px, clip[:, 3]
+
+    def disparity_px(self, z, dx):
+        """Horizontal image shift (pixels) of a point at depth z between cameras dx apart."""
+        return dx * (1.0 - self.rig.zero_parallax / np.asarray(z, dtype=np.float64)) * \
+            self.rig.view_size[0] / self.zpp_width
+
+    def view_records(self) -> np.ndarray:
+        """(N, 20) float32 for the shaders' std430 view buffer: mat4 view_proj (column-major), vec4 eye."""
+        n = self.rig.views
+        out = np.zeros((n, 20), dtype=np.float32)
+        for i in range(n):
+            out[i, :16] = self.view_projection(i).T.ravel()
+            out[i, 16:19] = self.eye(i)
+        return out
+
+    def reference_ranks(self) -> np.ndarray:
+        """(N, M) uint32: for target view v, the rank of reference r by distance (ties: lower index).
+
+        The rank goes into the packed depth key, so when two references see a
+        surface at the same quantized depth the nearer reference wins, whatever
+        the order in which threads run.
+        """
+        refs = np.asarray(self.rig.ref_views)
+        ranks = np.zeros((self.rig.views, len(refs)), dtype=np.uint32)
+        for v in range(self.rig.views):
+            dist = np.abs(refs - v)   # camera offsets are linear in the index
+            order = np.lexsort((np.arange(len(refs)), dist))
+            ranks[v, order] = np.arange(len(refs))
+        return ranks

@@ -1,0 +1,199 @@
+"""The few raw OpenGL calls moderngl does not offer, through ctypes.
+
+moderngl refuses texture arrays as depth attachments, so a layered render
+target (a DEPTH_COMPONENT32F array plus moderngl colour arrays) is built
+here with raw calls and wrapped with ``ctx.detect_framebuffer``. Also here:
+reversed-Z clip control, clearing integer texture arrays, and counting live
+GL objects (for leak tests). All calls go through glvnd's libOpenGL, which
+dispatches to whichever context (EGL or GLX) is current.
+"""
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+
+from .errors import HrtglError
+
+GL_TEXTURE_2D_ARRAY = 0x8C1A
+GL_DEPTH_COMPONENT32F = 0x8CAC
+GL_DEPTH_COMPONENT = 0x1902
+GL_FLOAT = 0x1406
+GL_FRAMEBUFFER = 0x8D40
+GL_COLOR_ATTACHMENT0 = 0x8CE0
+GL_DEPTH_ATTACHMENT = 0x8D00
+GL_FRAMEBUFFER_COMPLETE = 0x8CD5
+GL_TEXTURE_MIN_FILTER = 0x2801
+GL_TEXTURE_MAG_FILTER = 0x2800
+GL_NEAREST = 0x2600
+GL_LOWER_LEFT = 0x8CA1
+GL_ZERO_TO_ONE = 0x935F
+GL_NEGATIVE_ONE_TO_ONE = 0x935E
+GL_RED_INTEGER = 0x8D94
+GL_RGBA_INTEGER = 0x8D99
+GL_UNSIGNED_INT = 0x1405
+
+_lib = None
+
+
+def _gl():
+    global _lib
+    if _lib is None:
+        for name in ("libOpenGL.so.0", "libOpenGL.so", "libGL.so.1", ctypes.util.find_library("OpenGL")):
+            if not name:
+                continue
+            try:
+                _lib = ctypes.CDLL(name)
+                break
+            except OSError:
+                continue
+        if _lib is None:
+            raise HrtglError("cannot load libOpenGL.so.0 (install the Debian package libopengl0)")
+        u, i, p, f = ctypes.c_uint, ctypes.c_int, ctypes.c_void_p, ctypes.c_float
+        sig = {
+            "glClipControl": (None, [u, u]),
+            "glGenTextures": (None, [i, ctypes.POINTER(u)]),
+            "glDeleteTextures": (None, [i, ctypes.POINTER(u)]),
+            "glBindTexture": (None, [u, u]),
+            "glTexStorage3D": (None, [u, i, u, i, i, i]),
+            "glTexParameteri": (None, [u, u, i]),
+            "glGenFramebuffers": (None, [i, ctypes.POINTER(u)]),
+            "glDeleteFramebuffers": (None, [i, ctypes.POINTER(u)]),
+            "glBindFramebuffer": (None, [u, u]),
+            "glFramebufferTexture": (None, [u, u, u, i]),
+            "glFramebufferTextureLayer": (None, [u, u, u, i, i]),
+            "glDrawBuffers": (None, [i, ctypes.POINTER(u)]),
+            "glCheckFramebufferStatus": (u, [u]),
+            "glClearTexImage": (None, [u, i, u, u, p]),
+            "glIsTexture": (ctypes.c_ubyte, [u]),
+            "glIsBuffer": (ctypes.c_ubyte, [u]),
+            "glIsFramebuffer": (ctypes.c_ubyte, [u]),
+            "glIsProgram": (ctypes.c_ubyte, [u]),
+            "glIsVertexArray": (ctypes.c_ubyte, [u]),
+            "glIsRenderbuffer": (ctypes.c_ubyte, [u]),
+            "glIsQuery": (ctypes.c_ubyte, [u]),
+            "glGetIntegerv": (None, [u, ctypes.POINTER(i)]),
+            "glActiveTexture": (None, [u]),
+            "glPixelStorei": (None, [u, i]),
+            "glGetTexImage": (None, [u, i, u, u, p]),
+        }
+        for fname, (res, args) in sig.items():
+            fn = getattr(_lib, fname)
+            fn.restype = res
+            fn.argtypes = args
+        del f
+    return _lib
+
+
+def set_reversed_z(enabled: bool = True) -> None:
+    """Depth in [0, 1] with near -> 1, far -> 0 (float depth keeps relative precision)."""
+    _gl().glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE if enabled else GL_NEGATIVE_ONE_TO_ONE)
+
+
+def clear_texture_u32(glo: int, value: int, components: int = 1) -> None:
+    """Fill every layer of an unsigned-integer texture (array) with ``value``."""
+    data = (ctypes.c_uint * 4)(value, value, value, value)
+    fmt = GL_RED_INTEGER if components == 1 else GL_RGBA_INTEGER
+    _gl().glClearTexImage(glo, 0, fmt, GL_UNSIGNED_INT, ctypes.cast(data, ctypes.c_void_p))
+
+
+GL_TEXTURE0 = 0x84C0
+
+
+def bind_texture_array(unit: int, glo: int) -> None:
+    """Bind a raw 2D-array texture (e.g. a LayeredTarget's depth) to a texture unit."""
+    g = _gl()
+    g.glActiveTexture(GL_TEXTURE0 + unit)
+    g.glBindTexture(GL_TEXTURE_2D_ARRAY, glo)
+
+
+def read_depth_array(glo: int, size: tuple[int, int], layers: int):
+    """All layers of a DEPTH_COMPONENT32F array as (layers, H, W) float32, rows bottom-up."""
+    import numpy as np
+    g = _gl()
+    w, h = size
+    out = np.empty((layers, h, w), dtype=np.float32)
+    g.glBindTexture(GL_TEXTURE_2D_ARRAY, glo)
+    g.glPixelStorei(0x0D05, 4)  # GL_PACK_ALIGNMENT
+    g.glGetTexImage(GL_TEXTURE_2D_ARRAY, 0, GL_DEPTH_COMPONENT, GL_FLOAT, out.ctypes.data_as(ctypes.c_void_p))
+    g.glBindTexture(GL_TEXTURE_2D_ARRAY, 0)
+    return out
+
+
+class LayeredTarget:
+    """A framebuffer with every layer of its attachments bound (layered rendering).
+
+    ``colors``: moderngl texture arrays (they stay owned by the caller).
+    The DEPTH_COMPONENT32F array is created and owned here.
+    """
+
+    def __init__(self, ctx, size: tuple[int, int], layers: int, colors: list):
+        gl = _gl()
+        self.ctx = ctx
+        self.size = size
+        self.layers = layers
+        w, h = size
+        tex = ctypes.c_uint(0)
+        gl.glGenTextures(1, ctypes.byref(tex))
+        gl.glBindTexture(GL_TEXTURE_2D_ARRAY, tex.value)
+        gl.glTexStorage3D(GL_TEXTURE_2D_ARRAY, 1, GL_DEPTH_COMPONENT32F, w, h, layers)
+        gl.glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MIN_FILTER, GL_NEAREST)
+        gl.glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MAG_FILTER, GL_NEAREST)
+        gl.glBindTexture(GL_TEXTURE_2D_ARRAY, 0)
+        self.depth_glo = tex.value
+        fbo = ctypes.c_uint(0)
+        gl.glGenFramebuffers(1, ctypes.byref(fbo))
+        gl.glBindFramebuffer(GL_FRAMEBUFFER, fbo.value)
+        for i, color in enumerate(colors):
+            gl.glFramebufferTexture(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0 + i, color.glo, 0)
+        gl.glFramebufferTexture(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, self.depth_glo, 0)
+        bufs = (ctypes.c_uint * max(1, len(colors)))(*[GL_COLOR_ATTACHMENT0 + i for i in range(len(colors))])
+        gl.glDrawBuffers(len(colors), bufs)
+        status = gl.glCheckFramebufferStatus(GL_FRAMEBUFFER)
+        gl.glBindFramebuffer(GL_FRAMEBUFFER, 0)
+        self.fbo_glo = fbo.value
+        if status != GL_FRAMEBUFFER_COMPLETE:
+            self.release()
+            raise HrtglError(f"layered framebuffer incomplete (status 0x{status:04x})")
+        before = ctx.error
+        self.framebuffer = ctx.detect_framebuffer(self.fbo_glo)
+        # detect_framebuffer queries the attachments' sizes as if they were 2D textures,
+        # which raises GL_INVALID_OPERATION for texture arrays; the framebuffer itself is
+        # complete (checked above). Consume that one known error, keep any earlier one.
+        after = ctx.error
+        if before != "GL_NO_ERROR":
+            raise HrtglError(f"OpenGL error {before} before creating a layered framebuffer")
+        if after not in ("GL_NO_ERROR", "GL_INVALID_OPERATION"):
+            raise HrtglError(f"OpenGL error {after} while wrapping a layered framebuffer")
+        self._released = False
+
+    def use(self, color=(0.0, 0.0, 0.0, 0.0), depth: float = 0.0):
+        """Bind, set the viewport by hand (detect_framebuffer does not know it), clear.
+
+        depth 0.0 is the far plane under reversed-Z."""
+        self.framebuffer.use()
+        self.ctx.viewport = (0, 0, self.size[0], self.size[1])
+        self.ctx.clear(*color, depth=depth)
+
+    def release(self):
+        if getattr(self, "_released", False):
+            return
+        gl = _gl()
+        if getattr(self, "fbo_glo", 0):
+            gl.glDeleteFramebuffers(1, ctypes.byref(ctypes.c_uint(self.fbo_glo)))
+            self.fbo_glo = 0
+        if self.depth_glo:
+            gl.glDeleteTextures(1, ctypes.byref(ctypes.c_uint(self.depth_glo)))
+            self.depth_glo = 0
+        self._released = True
+
+
+def live_object_count(max_id: int = 4096) -> int:
+    """Number of live textures, buffers, framebuffers, programs, VAOs, renderbuffers, queries.
+
+    GL names are small integers handed out lowest-free-first, so probing the
+    first ``max_id`` names of each kind finds every live object in practice.
+    """
+    gl = _gl()
+    probes = (gl.glIsTexture, gl.glIsBuffer, gl.glIsFramebuffer, gl.glIsProgram,
+              gl.glIsVertexArray, gl.glIsRenderbuffer, gl.glIsQuery)
+    return sum(1 for probe in probes for name in range(1, max_id + 1) if probe(name))

@@ -1,0 +1,301 @@
+"""Scene files (TOML) loaded into frozen dataclasses.
+
+A scene carries only what Blinn-Phong deferred shading needs: a centre
+camera, an optional rig section, point lights, objects (a primitive or a mesh
+file, a transform, a Blinn-Phong material), a background colour, and an
+optional turntable animation. See scenes/README.md for every key.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import HrtglError
+from .tomlread import Table, load_toml
+
+# primitive name -> {parameter: (default, lo, hi, is_int)}
+PRIMITIVES: dict[str, dict[str, tuple]] = {
+    "box": {"extents": ((1.0, 1.0, 1.0), 1e-6, 1e6, False)},
+    "icosphere": {"radius": (1.0, 1e-6, 1e6, False), "subdivisions": (3, 0, 7, True)},
+    "uv_sphere": {"radius": (1.0, 1e-6, 1e6, False), "rings": (32, 3, 2048, True), "segments": (64, 3, 4096, True)},
+    "cylinder": {"radius": (0.5, 1e-6, 1e6, False), "height": (1.0, 1e-6, 1e6, False), "sections": (32, 3, 4096, True)},
+    "capsule": {"radius": (0.5, 1e-6, 1e6, False), "height": (1.0, 0.0, 1e6, False), "count": (32, 4, 1024, True)},
+    "cone": {"radius": (0.5, 1e-6, 1e6, False), "height": (1.0, 1e-6, 1e6, False), "sections": (32, 3, 4096, True)},
+    "torus": {"major_radius": (1.0, 1e-6, 1e6, False), "minor_radius": (0.25, 1e-6, 1e6, False),
+              "major_sections": (64, 3, 4096, True), "minor_sections": (32, 3, 4096, True)},
+    "plane": {"size": ((1.0, 1.0), 1e-6, 1e6, False)},
+    # procedural generators in hrtgl/procedural.py
+    "torus_knot": {"p": (2, 1, 16, True), "q": (3, 1, 16, True), "radius": (1.0, 1e-6, 1e6, False),
+                   "tube": (0.3, 1e-6, 1e6, False), "segments": (128, 8, 100000, True),
+                   "sides": (16, 3, 1024, True)},
+    "bumpy_sphere": {"radius": (1.0, 1e-6, 1e6, False), "subdivisions": (6, 0, 8, True),
+                     "bumps": (0.08, 0.0, 0.9, False), "frequency": (5, 1, 64, True)},
+    "city": {"blocks": (36, 1, 400, True), "block_size": (1.0, 1e-6, 1e6, False),
+             "floors": (18, 1, 400, True), "columns": (6, 1, 400, True), "seed": (1, 0, 2**31 - 1, True)},
+}
+
+MAX_LIGHTS = 8
+MESH_SUFFIXES = (".obj", ".ply", ".stl", ".gltf", ".glb", ".off")
+
+
+@dataclass(frozen=True)
+class Camera:
+    """Centre camera. Angles in degrees; distances in scene units."""
+    position: tuple[float, float, float]
+    target: tuple[float, float, float]
+    up: tuple[float, float, float] = (0.0, 1.0, 0.0)
+    fov_y: float = 40.0
+    near: float = 0.1
+    far: float = 100.0
+
+
+@dataclass(frozen=True)
+class RigSpec:
+    """Rig values a scene may set; None means 'take the display's or the default'."""
+    views: int | None = None
+    refs: int | None = None
+    zero_parallax: float | None = None
+    viewing_angle: float | None = None
+    spacing: float | None = None
+    view_size: tuple[int, int] | None = None
+
+
+@dataclass(frozen=True)
+class Light:
+    """Point light: position (scene units), colour (linear RGB), ambient factor."""
+    position: tuple[float, float, float]
+    color: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    ambient: float = 0.1
+
+
+@dataclass(frozen=True)
+class Material:
+    """Blinn-Phong: diffuse and specular RGB in [0, 1]; shininess 0 means no specular term."""
+    diffuse: tuple[float, float, float] = (0.8, 0.8, 0.8)
+    specular: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    shininess: float = 0.0
+
+
+@dataclass(frozen=True)
+class SceneObject:
+    """A primitive (``primitive`` + ``params``) or a mesh file (``mesh``, absolute path)."""
+    name: str
+    primitive: str | None
+    params: tuple[tuple[str, object], ...]
+    mesh: Path | None
+    material: Material
+    translate: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rotate: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    animated: bool = True
+
+    def model_matrix(self) -> np.ndarray:
+        """4x4 float64, column-vector convention: translate * rotate(Z*Y*X) * scale."""
+        return translation(self.translate) @ euler_xyz(self.rotate) @ np.diag([*self.scale, 1.0])
+
+
+@dataclass(frozen=True)
+class Turntable:
+    """Rotation of every animated object about ``axis`` through ``center``, per frame."""
+    degrees_per_frame: float = 1.0
+    axis: tuple[float, float, float] = (0.0, 1.0, 0.0)
+    center: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def matrix(self, frame: int) -> np.ndarray:
+        angle = np.radians(self.degrees_per_frame * frame)
+        return translation(self.center) @ axis_angle(self.axis, angle) @ translation(-np.asarray(self.center))
+
+
+@dataclass(frozen=True)
+class Scene:
+    path: Path
+    name: str
+    camera: Camera
+    rig: RigSpec
+    lights: tuple[Light, ...]
+    objects: tuple[SceneObject, ...]
+    background: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    turntable: Turntable | None = None
+    frames: int = 1
+
+    def object_matrix(self, obj: SceneObject, frame: int) -> np.ndarray:
+        m = obj.model_matrix()
+        if self.turntable is not None and obj.animated:
+            m = self.turntable.matrix(frame) @ m
+        return m
+
+
+def translation(t) -> np.ndarray:
+    m = np.eye(4)
+    m[:3, 3] = t
+    return m
+
+
+def axis_angle(axis, angle: float) -> np.ndarray:
+    axis = np.asarray(axis, dtype=np.float64)
+    axis = axis / np.linalg.norm(axis)
+    x, y, z = axis
+    c, s = np.cos(angle), np.sin(angle)
+    r = np.array([[c + x * x * (1 - c), x * y * (1 - c) - z * s, x * z * (1 - c) + y * s],
+                  [y * x * (1 - c) + z * s, c + y * y * (1 - c), y * z * (1 - c) - x * s],
+                  [z * x * (1 - c) - y * s, z * y * (1 - c) + x * s, c + z * z * (1 - c)]])
+    m = np.eye(4)
+    m[:3, :3] = r
+    return m
+
+
+def euler_xyz(degrees) -> np.ndarray:
+    rx, ry, rz = np.radians(degrees)
+    return axis_angle((0, 0, 1), rz) @ axis_angle((0, 1, 0), ry) @ axis_angle((1, 0, 0), rx)
+
+
+def _camera(t: Table) -> Camera:
+    cam = Camera(
+        position=t.vector("position", required=True),
+        target=t.vector("target", required=True),
+        up=t.vector("up", default=(0.0, 1.0, 0.0)),
+        fov_y=t.number("fov_y", 40.0, lo=0.0, hi=180.0, lo_open=True, hi_open=True),
+        near=t.number("near", 0.1, lo=0.0, lo_open=True),
+        far=t.number("far", 100.0, lo=0.0, lo_open=True),
+    )
+    t.finish()
+    forward = np.subtract(cam.target, cam.position)
+    if np.linalg.norm(forward) < 1e-12:
+        t.fail("target", "must differ from position")
+    if np.linalg.norm(np.cross(forward, cam.up)) < 1e-9 * np.linalg.norm(forward) * max(np.linalg.norm(cam.up), 1e-300):
+        t.fail("up", "must not be parallel to the viewing direction (target - position)")
+    if cam.far <= cam.near:
+        t.fail("far", f"must be greater than near ({cam.near:g})")
+    if cam.far / cam.near > 1e9:
+        t.fail("far", "far / near must be at most 1e9")
+    return cam
+
+
+def _rig(t: Table | None, cam: Camera) -> RigSpec:
+    if t is None:
+        return RigSpec()
+    size = t.raw("view_size")
+    if size is not None:
+        if (not isinstance(size, list) or len(size) != 2
+                or not all(isinstance(v, int) and not isinstance(v, bool) for v in size)
+                or not all(16 <= v <= 16384 for v in size)):
+            t.fail("view_size", "must be [width, height], integers in 16..16384")
+        size = (int(size[0]), int(size[1]))
+    rig = RigSpec(
+        views=t.integer("views", lo=1, hi=2048),
+        refs=t.integer("refs", lo=1, hi=64),
+        zero_parallax=t.number("zero_parallax", lo=0.0, lo_open=True),
+        viewing_angle=t.number("viewing_angle", lo=0.0, hi=180.0, hi_open=True),
+        spacing=t.number("spacing", lo=0.0),
+        view_size=size,
+    )
+    t.finish()
+    if rig.viewing_angle is not None and rig.spacing is not None:
+        t.fail("spacing", "give either viewing_angle or spacing, not both")
+    if rig.zero_parallax is not None and rig.zero_parallax <= cam.near:
+        t.fail("zero_parallax", f"must be greater than the camera's near plane ({cam.near:g})")
+    if rig.views is not None and rig.refs is not None and rig.refs > rig.views:
+        t.fail("refs", f"must be at most views ({rig.views})")
+    return rig
+
+
+def _light(t: Table) -> Light:
+    light = Light(position=t.vector("position", required=True),
+                  color=t.vector("color", default=(1.0, 1.0, 1.0), lo=0.0, hi=1e3),
+                  ambient=t.number("ambient", 0.1, lo=0.0, hi=1.0))
+    t.finish()
+    return light
+
+
+def _material(t: Table | None) -> Material:
+    if t is None:
+        return Material()
+    m = Material(diffuse=t.vector("diffuse", default=(0.8, 0.8, 0.8), lo=0.0, hi=1.0),
+                 specular=t.vector("specular", default=(0.0, 0.0, 0.0), lo=0.0, hi=1.0),
+                 shininess=t.number("shininess", 0.0, lo=0.0, hi=1e5))
+    t.finish()
+    return m
+
+
+def _params(t: Table | None, kind: str, owner: Table) -> tuple:
+    spec = PRIMITIVES[kind]
+    out = []
+    if t is None:
+        t = Table({}, owner.file, owner.section + ".params")
+    for key, (default, lo, hi, is_int) in spec.items():
+        if isinstance(default, tuple):
+            value = t.vector(key, length=len(default), default=default, lo=lo, hi=hi)
+        elif is_int:
+            value = t.integer(key, default, lo=lo, hi=hi)
+        else:
+            value = t.number(key, default, lo=lo, hi=hi)
+        out.append((key, value))
+    t.finish()
+    return tuple(out)
+
+
+def _object(t: Table, index: int, base: Path) -> SceneObject:
+    primitive = t.string("primitive", choices=set(PRIMITIVES))
+    mesh = t.string("mesh")
+    if (primitive is None) == (mesh is None):
+        raise HrtglError(f"{t.file}: [{t.section}]: give exactly one of 'primitive' or 'mesh'")
+    params = _params(t.table("params"), primitive, t) if primitive else ()
+    if mesh is not None:
+        if primitive is None and t.has("params"):
+            t.fail("params", "only primitives take params")
+        path = (base / mesh).resolve()
+        if path.suffix.lower() not in MESH_SUFFIXES:
+            t.fail("mesh", "must be a mesh file ending in " + ", ".join(MESH_SUFFIXES))
+        mesh = path
+    scale = t.raw("scale", 1.0)
+    if isinstance(scale, (int, float)) and not isinstance(scale, bool):
+        scale = t.number("scale", 1.0, lo=0.0, lo_open=True)
+        scale = (scale, scale, scale)
+    else:
+        scale = t.vector("scale", default=(1.0, 1.0, 1.0), lo=1e-9)
+    obj = SceneObject(
+        name=t.string("name", default=f"object{index}"),
+        primitive=primitive, params=params, mesh=mesh,
+        material=_material(t.table("material")),
+        translate=t.vector("translate", default=(0.0, 0.0, 0.0)),
+        rotate=t.vector("rotate", default=(0.0, 0.0, 0.0)),
+        scale=scale,
+        animated=t.boolean("animated", True),
+    )
+    t.finish()
+    return obj
+
+
+def load_scene(path) -> Scene:
+    """Load and validate a scene TOML file. Raises HrtglError naming file and key."""
+    path = Path(path)
+    top = Table(load_toml(path, "scene"), path)
+    name = top.string("name", default=path.stem)
+    cam = _camera(top.table("camera", required=True))
+    rig = _rig(top.table("rig"), cam)
+    lights = tuple(_light(t) for t in top.tables("lights"))
+    if not lights:
+        top.fail("lights", "at least one [[lights]] table is required")
+    if len(lights) > MAX_LIGHTS:
+        raise HrtglError(f"{path}: [[lights]]: {len(lights)} lights, at most {MAX_LIGHTS} are supported")
+    objects = tuple(_object(t, i, path.parent) for i, t in enumerate(top.tables("objects")))
+    if not objects:
+        top.fail("objects", "at least one [[objects]] table is required")
+    background = top.vector("background", default=(0.0, 0.0, 0.0), lo=0.0, hi=1.0)
+    anim = top.table("animation")
+    turntable, frames = None, 1
+    if anim is not None:
+        frames = anim.integer("frames", 1, lo=1, hi=10**6)
+        deg = anim.number("turntable_degrees_per_frame", 0.0, lo=-360.0, hi=360.0)
+        axis = anim.vector("axis", default=(0.0, 1.0, 0.0))
+        center = anim.vector("center", default=(0.0, 0.0, 0.0))
+        anim.finish()
+        if np.linalg.norm(axis) < 1e-12:
+            anim.fail("axis", "must not be the zero vector")
+        if deg != 0.0:
+            turntable = Turntable(deg, axis, center)
+    top.finish()
+    return Scene(path=path, name=name, camera=cam, rig=rig, lights=lights, objects=objects,
+                 background=background, turntable=turntable, frames=frames)

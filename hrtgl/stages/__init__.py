@@ -1,0 +1,1 @@
+"""One module per pipeline stage; each owns its programs' inputs, its textures and a release()."""

@@ -1,0 +1,150 @@
+"""Values shared by Python and GLSL (passed as defines), and small GL helpers for the stages.
+
+Every binding point, texture unit, workgroup size and limit is written once
+here and reaches the shaders through :func:`defines`.
+"""
+from __future__ import annotations
+
+import time
+from contextlib import contextmanager
+
+import moderngl
+import numpy as np
+
+from .. import gl
+from ..context import check_gl
+from ..display import EPS as PHASE_EPS
+
+# shader storage buffer bindings
+VIEW_BUFFER = 0
+RANK_BUFFER = 1
+REF_OF_RANK_BUFFER = 2
+COL_PHASE_BUFFER = 3
+ROW_PHASE_BUFFER = 4
+STATS_BUFFER = 5
+# image units
+KEY_IMAGE = 0
+LINK_IMAGE = 1
+# texture units
+UNIT_REF_DEPTH = 0
+UNIT_REF_NORMAL = 1
+UNIT_REF_MATERIAL = 2
+UNIT_DENSE_KEYS = 3
+UNIT_DENSE_LINKS = 4
+UNIT_VIEW_COLORS = 5
+
+REPROJECT_WG = (64, 1)
+HOLEFILL_WG = 64
+FILL_MODES = {"linear": 0, "background": 1}
+SAME_SURFACE = 0.02  # relative depth difference under which two hole neighbours are one surface
+
+BARRIERS = {
+    "image": moderngl.SHADER_IMAGE_ACCESS_BARRIER_BIT,
+    "texture": moderngl.TEXTURE_FETCH_BARRIER_BIT,
+    "buffer": moderngl.BUFFER_UPDATE_BARRIER_BIT,
+    "storage": moderngl.SHADER_STORAGE_BARRIER_BIT,
+    "framebuffer": moderngl.FRAMEBUFFER_BARRIER_BIT,
+}
+
+
+def defines(**extra) -> dict:
+    """The defines every program gets, plus stage-specific ones."""
+    d = {
+        "VIEW_BUFFER": VIEW_BUFFER, "RANK_BUFFER": RANK_BUFFER, "REF_OF_RANK_BUFFER": REF_OF_RANK_BUFFER,
+        "COL_PHASE_BUFFER": COL_PHASE_BUFFER, "ROW_PHASE_BUFFER": ROW_PHASE_BUFFER,
+        "STATS_BUFFER": STATS_BUFFER, "KEY_IMAGE": KEY_IMAGE, "LINK_IMAGE": LINK_IMAGE,
+        "PHASE_EPS": float(PHASE_EPS),
+        "FILL_LINEAR": FILL_MODES["linear"], "FILL_BACKGROUND": FILL_MODES["background"],
+        "SAME_SURFACE": float(SAME_SURFACE),
+    }
+    d.update(extra)
+    return d
+
+
+def barrier(ctx, *kinds: str) -> None:
+    """glMemoryBarrier for incoherent writes (image stores, atomics, SSBO writes)."""
+    bits = 0
+    for kind in kinds:
+        bits |= BARRIERS[kind]
+    ctx.memory_barrier(bits)
+
+
+def set_uniform(prog, name: str, value) -> None:
+    """Set a uniform if the program uses it (the linker drops unused ones)."""
+    u = prog.get(name, None)
+    if u is None:
+        return
+    if isinstance(value, np.ndarray):
+        u.write(value.tobytes())
+    else:
+        u.value = value
+
+
+def set_matrix(prog, name: str, m: np.ndarray) -> None:
+    """Upload a column-vector-convention numpy matrix (GLSL is column-major)."""
+    set_uniform(prog, name, np.ascontiguousarray(m.T, dtype=np.float32))
+
+
+def scene_defines(scene) -> dict:
+    """Defines that depend on the scene (programs are cached per scene light count)."""
+    return {"LIGHT_COUNT": len(scene.lights)}
+
+
+def set_lights(prog, scene) -> None:
+    n = len(scene.lights)
+    pos = np.zeros((n, 4), dtype=np.float32)
+    col = np.zeros((n, 4), dtype=np.float32)
+    for i, light in enumerate(scene.lights):
+        pos[i, :3] = light.position
+        col[i, :3] = light.color
+        col[i, 3] = light.ambient
+    set_uniform(prog, "light_position", pos)
+    set_uniform(prog, "light_color", col)
+
+
+def set_camera(prog, cams) -> None:
+    """Uniforms of common_camera.glsl from a CameraArray."""
+    rig, cam = cams.rig, cams.camera
+    set_uniform(prog, "n_views", rig.views)
+    set_uniform(prog, "spacing", float(rig.spacing))
+    set_uniform(prog, "zero_parallax", float(rig.zero_parallax))
+    set_uniform(prog, "zpp_half", (float(cams.half_w), float(cams.half_h)))
+    set_uniform(prog, "cam_position", tuple(float(v) for v in cams.position))
+    set_uniform(prog, "cam_right", tuple(float(v) for v in cams.right))
+    set_uniform(prog, "cam_up", tuple(float(v) for v in cams.up))
+    set_uniform(prog, "cam_forward", tuple(float(v) for v in cams.forward))
+    set_uniform(prog, "near_plane", float(cam.near))
+    set_uniform(prog, "far_plane", float(cam.far))
+    set_uniform(prog, "view_size", tuple(int(v) for v in rig.view_size))
+
+
+class StageTimer:
+    """Per-stage wall time on the CPU: ctx.finish() around each stage (timer queries
+    do not cover compute work on llvmpipe). Also checks GL errors after each stage."""
+
+    def __init__(self, ctx):
+        self.ctx = ctx
+        self.times: dict[str, float] = {}
+
+    def reset(self):
+        self.times = {}
+
+    @contextmanager
+    def stage(self, name: str):
+        self.ctx.finish()
+        t0 = time.perf_counter()
+        yield
+        self.ctx.finish()
+        self.times[name] = self.times.get(name, 0.0) + (time.perf_counter() - t0) * 1e3
+        check_gl(self.ctx, name)
+
+
+def read_layers(tex, dtype, components: int) -> np.ndarray:
+    """(layers, H, W, components) array of a texture array, rows top-down."""
+    w, h, layers = tex.size
+    data = np.frombuffer(tex.read(), dtype=dtype).reshape(layers, h, w, components)
+    return data[:, ::-1]
+
+
+def bind_raw_array(unit: int, glo: int) -> None:
+    gl.bind_texture_array(unit, glo)

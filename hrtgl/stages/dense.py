@@ -1,0 +1,156 @@
+"""Stage 2: the N dense target views, by forward warping and hole linking (GLSL compute).
+
+Per dense pixel, 8 bytes: the packed depth key of the reference pixel it shows
+(r32ui, resolved with imageAtomicMin; holes get a neighbour's key) and a link
+(r32ui) to the partner pixel and weight where the hole fill interpolates.
+See glsl/common_keys.glsl, reproject.comp and holefill.comp.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import gl
+from ..errors import HrtglError
+from .common import (FILL_MODES, HOLEFILL_WG, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, RANK_BUFFER, REF_OF_RANK_BUFFER, REPROJECT_WG,
+                     STATS_BUFFER, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_DEPTH, barrier, defines,
+                     set_camera, set_uniform)
+
+EMPTY_KEY = 0xFFFFFFFF
+BYTES_PER_PIXEL = 8
+MIN_SEPARATION = 1e-3  # surfaces this fraction of the depth range apart must never swap
+
+
+@dataclass(frozen=True)
+class KeyLayout:
+    """Bit widths of the packed 32-bit key (depth bin | reference rank | source column)."""
+    x_bits: int
+    rank_bits: int
+    depth_bits: int
+
+    @property
+    def depth_max(self) -> int:
+        return (1 << self.depth_bits) - 1
+
+    def defines(self) -> dict:
+        return {"X_BITS": self.x_bits, "RANK_BITS": self.rank_bits, "DEPTH_BITS": self.depth_bits}
+
+    def pack(self, depth_bin, rank, x):
+        return (np.asarray(depth_bin, np.uint64) << (self.rank_bits + self.x_bits)
+                | np.asarray(rank, np.uint64) << self.x_bits | np.asarray(x, np.uint64)).astype(np.uint32)
+
+    def unpack(self, key):
+        key = np.asarray(key, dtype=np.uint64)
+        return (key >> (self.rank_bits + self.x_bits),
+                (key >> self.x_bits) & ((1 << self.rank_bits) - 1),
+                key & ((1 << self.x_bits) - 1))
+
+    def depth_bin(self, z, near: float, far: float):
+        """numpy twin of common_keys.glsl depth_bin (float32 like the GPU)."""
+        z = np.asarray(z, dtype=np.float32)
+        q = np.log(z / np.float32(near)) / np.log(np.float32(far) / np.float32(near))
+        return (np.clip(q, 0, 1) * np.float32(self.depth_max - 1)).astype(np.uint32)
+
+
+def required_depth_bits(near: float, far: float) -> int:
+    """Bits so that a log-spaced bin is narrower than MIN_SEPARATION of the depth range at z = far."""
+    bins = math.log(far / near) * far / (MIN_SEPARATION * (far - near))
+    return max(1, math.ceil(math.log2(bins)) + 1)
+
+
+def key_layout(width: int, refs: int, near: float, far: float) -> KeyLayout:
+    x_bits = width.bit_length()          # x <= width - 1 < 2**x_bits - 1: a key is never EMPTY_KEY
+    rank_bits = (refs - 1).bit_length()
+    depth_bits = 32 - x_bits - rank_bits
+    need = required_depth_bits(near, far)
+    if depth_bits < need:
+        raise HrtglError(
+            f"view width {width} and {refs} references leave {depth_bits} depth bits in the 32-bit key; "
+            f"near {near:g} / far {far:g} need {need}: use fewer references, a narrower view or a "
+            "smaller far/near ratio")
+    return KeyLayout(x_bits, rank_bits, depth_bits)
+
+
+def same_surface_bins(layout: KeyLayout, near: float, far: float, rel: float) -> int:
+    """Depth-bin difference equal to a relative depth difference ``rel`` (log-spaced bins)."""
+    return int(math.log1p(rel) / math.log(far / near) * (layout.depth_max - 1))
+
+
+class DenseViews:
+    def __init__(self, ctx, programs, cams, layout: KeyLayout, fill: str):
+        self.ctx = ctx
+        rig = cams.rig
+        self.size = rig.view_size
+        self.views = rig.views
+        self.refs = rig.refs
+        self.layout = layout
+        w, h = self.size
+        cam = cams.camera
+        extra = dict(N_REFS=self.refs, N_VIEWS=self.views, VIEW_W=w, VIEW_H=h, FILL_MODE=FILL_MODES[fill],
+                     SAME_SURFACE_BINS=same_surface_bins(layout, cam.near, cam.far, SAME_SURFACE),
+                     WG_X=REPROJECT_WG[0], WG_Y=REPROJECT_WG[1], **layout.defines())
+        self.reproject = programs.compute("reproject.comp", defines(**extra))
+        self.holefill = programs.compute("holefill.comp", defines(**dict(extra, WG_X=HOLEFILL_WG)))
+        self.keys = ctx.texture_array((w, h, self.views), 1, dtype="u4")
+        self.links = ctx.texture_array((w, h, self.views), 1, dtype="u4")
+        for tex in (self.keys, self.links):
+            tex.filter = (0x2600, 0x2600)
+        ranks = cams.reference_ranks()
+        ref_of_rank = np.argsort(ranks, axis=1).astype(np.uint32)
+        self.rank_buffer = ctx.buffer(ranks.astype(np.uint32).tobytes())
+        self.ref_of_rank_buffer = ctx.buffer(ref_of_rank.tobytes())
+        self.stats_buffer = ctx.buffer(reserve=8)
+        for prog in (self.reproject, self.holefill):
+            set_camera(prog, cams)
+        refs = np.zeros(self.refs, dtype=np.int32)
+        refs[:] = rig.ref_views
+        set_uniform(self.reproject, "ref_view", refs)
+        set_uniform(self.reproject, "px_per_unit", float(w / cams.zpp_width))
+
+    def run(self, gbuffers, timer) -> None:
+        w, h = self.size
+        with timer.stage("clear"):
+            gl.clear_texture_u32(self.keys.glo, EMPTY_KEY)
+            self.stats_buffer.write(np.zeros(2, np.uint32).tobytes())
+        with timer.stage("reproject"):
+            gl.bind_texture_array(UNIT_REF_DEPTH, gbuffers.target.depth_glo)
+            set_uniform(self.reproject, "ref_depth", UNIT_REF_DEPTH)
+            self.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
+            self.rank_buffer.bind_to_storage_buffer(RANK_BUFFER)
+            gx, gy = REPROJECT_WG
+            self.reproject.run(math.ceil(w / gx), math.ceil(h / gy), self.refs)
+            barrier(self.ctx, "image")
+        with timer.stage("holefill"):
+            self.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
+            self.links.bind_to_image(LINK_IMAGE, read=False, write=True)
+            self.stats_buffer.bind_to_storage_buffer(STATS_BUFFER)
+            self.holefill.run(math.ceil(h * self.views / HOLEFILL_WG), 1, 1)
+            barrier(self.ctx, "texture", "buffer")
+
+    def bind(self) -> None:
+        """Bind keys, links and the rank table for the shading pass."""
+        self.keys.use(UNIT_DENSE_KEYS)
+        self.links.use(UNIT_DENSE_LINKS)
+        self.ref_of_rank_buffer.bind_to_storage_buffer(REF_OF_RANK_BUFFER)
+
+    def stats(self) -> dict[str, int]:
+        holes, unfilled = np.frombuffer(self.stats_buffer.read(), dtype=np.uint32)
+        return {"holes": int(holes), "unfilled": int(unfilled)}
+
+    def read_keys(self) -> np.ndarray:
+        """(N, H, W) uint32 keys, rows top-down."""
+        w, h = self.size
+        return np.frombuffer(self.keys.read(), np.uint32).reshape(self.views, h, w)[:, ::-1]
+
+    def read_links(self) -> np.ndarray:
+        w, h = self.size
+        return np.frombuffer(self.links.read(), np.uint32).reshape(self.views, h, w)[:, ::-1]
+
+    def release(self):
+        for name in ("keys", "links", "rank_buffer", "ref_of_rank_buffer", "stats_buffer"):
+            obj = getattr(self, name, None)
+            if obj is not None:
+                obj.release()
+                setattr(self, name, None)

@@ -1,0 +1,57 @@
+"""Stage 4: the subpixel -> view map (Eq. 11) on the GPU, and interleaving of colour views.
+
+The map's tables (hrtgl/display.py) are uploaded once per display; the fused
+HRT pass (shade.py) and the colour interleave pass here both read them
+through glsl/common_interleave.glsl.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .common import COL_PHASE_BUFFER, ROW_PHASE_BUFFER, UNIT_VIEW_COLORS, defines, set_uniform
+
+
+class PanelMap:
+    """The display's phase tables as storage buffers, plus the uniforms that go with them."""
+
+    def __init__(self, ctx, display):
+        self.display = display
+        col, row = display.phase_tables()
+        self.col = ctx.buffer(col.astype(np.float32).tobytes())
+        self.row = ctx.buffer(row.astype(np.float32).tobytes())
+
+    def bind(self, prog, n_views: int) -> None:
+        self.col.bind_to_storage_buffer(COL_PHASE_BUFFER)
+        self.row.bind_to_storage_buffer(ROW_PHASE_BUFFER)
+        set_uniform(prog, "panel_size", self.display.size)
+        set_uniform(prog, "panel_views", int(n_views))
+        set_uniform(prog, "invert_views", bool(self.display.invert))
+
+    def release(self):
+        if self.col is not None:
+            self.col.release()
+            self.row.release()
+            self.col = self.row = None
+
+
+class ColorInterleave:
+    """Panel from a colour texture array (one layer per view)."""
+
+    def __init__(self, ctx, programs):
+        self.ctx = ctx
+        self.prog = programs.get(defines(), vertex_shader="fullscreen.vert", fragment_shader="interleave.frag")
+        self.vao = ctx.vertex_array(self.prog, [])
+
+    def render(self, framebuffer, panel_map: PanelMap, colors, n_views: int, view_size) -> None:
+        framebuffer.use()
+        self.ctx.viewport = (0, 0, *panel_map.display.size)
+        panel_map.bind(self.prog, n_views)
+        colors.use(UNIT_VIEW_COLORS)
+        set_uniform(self.prog, "view_colors", UNIT_VIEW_COLORS)
+        set_uniform(self.prog, "view_size", tuple(view_size))
+        self.vao.render(vertices=3)
+
+    def release(self):
+        if self.vao is not None:
+            self.vao.release()
+            self.vao = None

@@ -1,0 +1,75 @@
+"""Stages 3+4: deferred Blinn-Phong shading of the dense views, fused with interleaving.
+
+``render_panel`` shades only the subpixels the panel shows, straight into the
+output framebuffer. ``render_views`` is the evaluation path: the same shading
+(glsl/common_dense.glsl) for every pixel of every view.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .. import gl
+from .common import (UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_DEPTH, UNIT_REF_MATERIAL,
+                     UNIT_REF_NORMAL, VIEW_BUFFER, defines, read_layers, set_camera, set_lights,
+                     set_uniform)
+
+EVAL_CHUNK = 64  # views shaded per layered draw in the evaluation path
+
+
+class DeferredShading:
+    def __init__(self, ctx, programs, layout, refs: int, scene_defs: dict):
+        self.ctx = ctx
+        extra = dict(N_REFS=refs, **scene_defs, **layout.defines())
+        self.panel_prog = programs.get(defines(**extra), vertex_shader="fullscreen.vert",
+                                       fragment_shader="shade_interleave.frag")
+        self.views_prog = programs.get(defines(**extra), vertex_shader="fullscreen.vert",
+                                       fragment_shader="shade_views.frag")
+        self.panel_vao = ctx.vertex_array(self.panel_prog, [])
+        self.views_vao = ctx.vertex_array(self.views_prog, [])
+
+    def _prepare(self, prog, scene, cams, view_buffer, gbuffers, dense):
+        gbuffers.bind()
+        dense.bind()
+        view_buffer.bind_to_storage_buffer(VIEW_BUFFER)
+        for name, unit in (("ref_depth", UNIT_REF_DEPTH), ("ref_normal", UNIT_REF_NORMAL),
+                           ("ref_material", UNIT_REF_MATERIAL), ("dense_keys", UNIT_DENSE_KEYS),
+                           ("dense_links", UNIT_DENSE_LINKS)):
+            set_uniform(prog, name, unit)
+        set_camera(prog, cams)
+        set_lights(prog, scene)
+        set_uniform(prog, "background", tuple(float(c) for c in scene.background))
+
+    def render_panel(self, framebuffer, panel_map, scene, cams, view_buffer, gbuffers, dense) -> None:
+        framebuffer.use()
+        self.ctx.viewport = (0, 0, *panel_map.display.size)
+        self._prepare(self.panel_prog, scene, cams, view_buffer, gbuffers, dense)
+        panel_map.bind(self.panel_prog, cams.rig.views)
+        self.panel_vao.render(vertices=3)
+
+    def render_views(self, scene, cams, view_buffer, gbuffers, dense) -> np.ndarray:
+        """(N, H, W, 3) uint8 shaded dense views, rows top-down."""
+        w, h = cams.rig.view_size
+        n = cams.rig.views
+        out = np.empty((n, h, w, 3), dtype=np.uint8)
+        self._prepare(self.views_prog, scene, cams, view_buffer, gbuffers, dense)
+        chunk = min(EVAL_CHUNK, n)
+        colors = self.ctx.texture_array((w, h, chunk), 4, dtype="f1")
+        target = gl.LayeredTarget(self.ctx, (w, h), chunk, [colors])
+        try:
+            for base in range(0, n, chunk):
+                count = min(chunk, n - base)
+                target.use()
+                set_uniform(self.views_prog, "layer_base", base)
+                self.views_vao.render(vertices=3, instances=count)
+                out[base:base + count] = read_layers(colors, np.uint8, 4)[:count, ..., :3]
+        finally:
+            target.release()
+            colors.release()
+        return out
+
+    def release(self):
+        for name in ("panel_vao", "views_vao"):
+            vao = getattr(self, name, None)
+            if vao is not None:
+                vao.release()
+                setattr(self, name, None)
