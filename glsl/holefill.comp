@@ -10,12 +10,14 @@
 //   between two pixels of one surface it interpolates as above.
 // One invocation per (row, view), one pass over the row; 8 bytes per dense pixel:
 // the key (r32ui) and the link (r32ui: signed offset to the partner << 16 | weight).
+// On entry the link image holds the other references' keys (reproject.comp); a pixel
+// the nearest reference left empty takes its key from there.
 layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 
 #include "common_keys.glsl"
 
 layout(r32ui, binding = KEY_IMAGE) uniform coherent uimage2DArray dense_keys;
-layout(r32ui, binding = LINK_IMAGE) uniform writeonly uimage2DArray dense_links;
+layout(r32ui, binding = LINK_IMAGE) uniform coherent uimage2DArray dense_links;
 layout(std430, binding = STATS_BUFFER) buffer Stats { uint holes; uint unfilled; };
 
 uint make_link(int offset, float t) {
@@ -67,6 +69,11 @@ void main() {
     uint holes_here = 0u;
     for (int x = 0; x < VIEW_W; ++x) {
         uint key = imageLoad(dense_keys, ivec3(x, y, v)).r;
+        if (key == EMPTY_KEY) {
+            // read before this pixel's link is written: runs are written only behind x
+            key = imageLoad(dense_links, ivec3(x, y, v)).r;
+            if (key != EMPTY_KEY) imageStore(dense_keys, ivec3(x, y, v), uvec4(key));
+        }
         if (key != EMPTY_KEY) {
             if (x - left > 1) fill_run(y, v, left + 1, x, left, x);
             imageStore(dense_links, ivec3(x, y, v), uvec4(0u));

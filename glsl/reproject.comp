@@ -2,6 +2,11 @@
 // Stage 2a: forward-warp every reference pixel into every target view along its row
 // (method notes: shift = dx * (1 - d_h / z) * W / w_zpp pixels), resolving overlaps
 // with imageAtomicMin on the packed depth key. One invocation per reference pixel.
+// The target view's nearest reference (rank 0) resolves into dense_keys, the others
+// into dense_links (free until holefill.comp turns it into links): holefill takes a
+// pixel from the others only where the nearest left it empty. Resolving all of them
+// in one depth test would let every reference's slightly different silhouette win,
+// dilating every foreground edge by the union of their errors.
 layout(local_size_x = WG_X, local_size_y = WG_Y, local_size_z = 1) in;
 
 #include "common_gbuffer.glsl"
@@ -10,6 +15,7 @@ layout(local_size_x = WG_X, local_size_y = WG_Y, local_size_z = 1) in;
 
 uniform sampler2DArray ref_depth;
 layout(r32ui, binding = KEY_IMAGE) uniform coherent uimage2DArray dense_keys;
+layout(r32ui, binding = LINK_IMAGE) uniform coherent uimage2DArray dense_others;
 layout(std430, binding = RANK_BUFFER) readonly buffer Ranks { uint rank_of_ref[]; };  // [view * N_REFS + ref]
 uniform int ref_view[N_REFS];      // camera index of each reference
 uniform ivec2 view_size;
@@ -30,7 +36,12 @@ void main() {
         float x = floor(center + (view_offset(v) - x_ref) * factor);
         if (!(x >= 0.0 && x < float(view_size.x))) continue;   // also rejects NaN
         int tx = int(x);
-        uint key = make_key(dbin, rank_of_ref[v * N_REFS + g.z], uint(g.x));
-        imageAtomicMin(dense_keys, ivec3(tx, g.y, v), key);
+        uint rank = rank_of_ref[v * N_REFS + g.z];
+        uint key = make_key(dbin, rank, uint(g.x));
+        if (rank == 0u) {
+            imageAtomicMin(dense_keys, ivec3(tx, g.y, v), key);
+        } else {
+            imageAtomicMin(dense_others, ivec3(tx, g.y, v), key);
+        }
     }
 }

@@ -103,11 +103,17 @@ class Source:
 
 
 class ProgramCache:
-    """Compiled programs keyed by (shader files, defines); one cache per context."""
+    """Compiled programs keyed by (shader files, defines); one cache per context.
+
+    Reference-counted: every get()/compute() is matched by a put() from the stage
+    that owns the program, so programs for rig values no longer in use (e.g. an old
+    view count baked in as a define) are released, not hoarded.
+    """
 
     def __init__(self, ctx):
         self.ctx = ctx
         self._programs: dict = {}
+        self._refs: dict = {}
 
     def _key(self, stages: dict, defines: dict):
         return (tuple(sorted(stages.items())), tuple(sorted(defines.items())))
@@ -126,7 +132,21 @@ class ProgramCache:
                     log = s.annotate(log)
                 raise HrtglError(f"GLSL compile failed ({', '.join(stages.values())}): {log}") from None
             self._programs[key] = prog
+        return self._acquire(key)
+
+    def _acquire(self, key):
+        self._refs[key] = self._refs.get(key, 0) + 1
         return self._programs[key]
+
+    def put(self, prog) -> None:
+        """Give back a program obtained from get()/compute(); released when unused."""
+        for key, p in self._programs.items():
+            if p is prog:
+                self._refs[key] -= 1
+                if self._refs[key] <= 0:
+                    del self._programs[key], self._refs[key]
+                    prog.release()
+                return
 
     def compute(self, name: str, defines: dict | None = None):
         defines = dict(defines or {})
@@ -138,12 +158,13 @@ class ProgramCache:
             except Exception as exc:
                 raise HrtglError(f"GLSL compile failed ({name}): {source.annotate(str(exc))}") from None
             self._programs[key] = prog
-        return self._programs[key]
+        return self._acquire(key)
 
     def release(self):
         for prog in self._programs.values():
             prog.release()
         self._programs.clear()
+        self._refs.clear()
 
     def __len__(self):
         return len(self._programs)

@@ -37,6 +37,7 @@ REPROJECT_WG = (64, 1)
 HOLEFILL_WG = 64
 FILL_MODES = {"linear": 0, "background": 1}
 SAME_SURFACE = 0.02  # relative depth difference under which two hole neighbours are one surface
+RESAMPLE_SAME_SURFACE = 0.05  # ... under which two adjacent reference pixels are resampled together
 
 BARRIERS = {
     "image": moderngl.SHADER_IMAGE_ACCESS_BARRIER_BIT,
@@ -55,7 +56,7 @@ def defines(**extra) -> dict:
         "STATS_BUFFER": STATS_BUFFER, "KEY_IMAGE": KEY_IMAGE, "LINK_IMAGE": LINK_IMAGE,
         "PHASE_EPS": float(PHASE_EPS),
         "FILL_LINEAR": FILL_MODES["linear"], "FILL_BACKGROUND": FILL_MODES["background"],
-        "SAME_SURFACE": float(SAME_SURFACE),
+        "SAME_SURFACE": float(SAME_SURFACE), "RESAMPLE_SAME_SURFACE": float(RESAMPLE_SAME_SURFACE),
     }
     d.update(extra)
     return d

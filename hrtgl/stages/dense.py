@@ -81,6 +81,7 @@ def same_surface_bins(layout: KeyLayout, near: float, far: float, rel: float) ->
 class DenseViews:
     def __init__(self, ctx, programs, cams, layout: KeyLayout, fill: str):
         self.ctx = ctx
+        self.programs = programs
         rig = cams.rig
         self.size = rig.view_size
         self.views = rig.views
@@ -102,29 +103,30 @@ class DenseViews:
         self.rank_buffer = ctx.buffer(ranks.astype(np.uint32).tobytes())
         self.ref_of_rank_buffer = ctx.buffer(ref_of_rank.tobytes())
         self.stats_buffer = ctx.buffer(reserve=8)
-        for prog in (self.reproject, self.holefill):
-            set_camera(prog, cams)
-        refs = np.zeros(self.refs, dtype=np.int32)
-        refs[:] = rig.ref_views
-        set_uniform(self.reproject, "ref_view", refs)
-        set_uniform(self.reproject, "px_per_unit", float(w / cams.zpp_width))
+        set_uniform(self.reproject, "ref_view", np.asarray(rig.ref_views, dtype=np.int32))
 
-    def run(self, gbuffers, timer) -> None:
+    def run(self, gbuffers, cams, timer) -> None:
+        """Clear, reproject, fill. ``cams``: the current camera array (d_h and spacing may
+        change between frames without reallocating anything)."""
         w, h = self.size
+        set_camera(self.reproject, cams)
+        set_uniform(self.reproject, "px_per_unit", float(w / cams.zpp_width))
         with timer.stage("clear"):
             gl.clear_texture_u32(self.keys.glo, EMPTY_KEY)
+            gl.clear_texture_u32(self.links.glo, EMPTY_KEY)
             self.stats_buffer.write(np.zeros(2, np.uint32).tobytes())
         with timer.stage("reproject"):
             gl.bind_texture_array(UNIT_REF_DEPTH, gbuffers.target.depth_glo)
             set_uniform(self.reproject, "ref_depth", UNIT_REF_DEPTH)
             self.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
+            self.links.bind_to_image(LINK_IMAGE, read=True, write=True)
             self.rank_buffer.bind_to_storage_buffer(RANK_BUFFER)
             gx, gy = REPROJECT_WG
             self.reproject.run(math.ceil(w / gx), math.ceil(h / gy), self.refs)
             barrier(self.ctx, "image")
         with timer.stage("holefill"):
             self.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
-            self.links.bind_to_image(LINK_IMAGE, read=False, write=True)
+            self.links.bind_to_image(LINK_IMAGE, read=True, write=True)
             self.stats_buffer.bind_to_storage_buffer(STATS_BUFFER)
             self.holefill.run(math.ceil(h * self.views / HOLEFILL_WG), 1, 1)
             barrier(self.ctx, "texture", "buffer")
@@ -149,6 +151,9 @@ class DenseViews:
         return np.frombuffer(self.links.read(), np.uint32).reshape(self.views, h, w)[:, ::-1]
 
     def release(self):
+        if self.keys is not None:
+            self.programs.put(self.reproject)
+            self.programs.put(self.holefill)
         for name in ("keys", "links", "rank_buffer", "ref_of_rank_buffer", "stats_buffer"):
             obj = getattr(self, name, None)
             if obj is not None:

@@ -12,6 +12,7 @@ class ForwardViews:
 
     def __init__(self, ctx, programs, size: tuple[int, int], views: int, scene_defs: dict):
         self.ctx = ctx
+        self.programs = programs
         self.size = size
         self.views = views
         self.prog = programs.get(defines(**scene_defs), vertex_shader="geometry.vert",
@@ -37,4 +38,5 @@ class ForwardViews:
         if self.target is not None:
             self.target.release()
             self.colors.release()
+            self.programs.put(self.prog)
             self.target = None

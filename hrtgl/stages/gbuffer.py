@@ -18,6 +18,7 @@ BYTES_PER_PIXEL = 4 + 4 + 8
 class GBuffers:
     def __init__(self, ctx, programs, size: tuple[int, int], refs: int):
         self.ctx = ctx
+        self.programs = programs
         self.size = size
         self.refs = refs
         self.prog = programs.get(defines(), vertex_shader="geometry.vert", fragment_shader="gbuffer.frag")
@@ -58,6 +59,7 @@ class GBuffers:
             self.target.release()
             self.normal.release()
             self.material.release()
+            self.programs.put(self.prog)
             self.target = None
 
 

@@ -39,6 +39,7 @@ class ColorInterleave:
 
     def __init__(self, ctx, programs):
         self.ctx = ctx
+        self.programs = programs
         self.prog = programs.get(defines(), vertex_shader="fullscreen.vert", fragment_shader="interleave.frag")
         self.vao = ctx.vertex_array(self.prog, [])
 
@@ -54,4 +55,5 @@ class ColorInterleave:
     def release(self):
         if self.vao is not None:
             self.vao.release()
+            self.programs.put(self.prog)
             self.vao = None

@@ -19,6 +19,7 @@ EVAL_CHUNK = 64  # views shaded per layered draw in the evaluation path
 class DeferredShading:
     def __init__(self, ctx, programs, layout, refs: int, scene_defs: dict):
         self.ctx = ctx
+        self.programs = programs
         extra = dict(N_REFS=refs, **scene_defs, **layout.defines())
         self.panel_prog = programs.get(defines(**extra), vertex_shader="fullscreen.vert",
                                        fragment_shader="shade_interleave.frag")
@@ -36,6 +37,8 @@ class DeferredShading:
                            ("dense_links", UNIT_DENSE_LINKS)):
             set_uniform(prog, name, unit)
         set_camera(prog, cams)
+        set_uniform(prog, "ref_view", np.asarray(cams.rig.ref_views, dtype=np.int32))
+        set_uniform(prog, "px_per_unit", float(cams.rig.view_size[0] / cams.zpp_width))
         set_lights(prog, scene)
         set_uniform(prog, "background", tuple(float(c) for c in scene.background))
 
@@ -68,8 +71,10 @@ class DeferredShading:
         return out
 
     def release(self):
-        for name in ("panel_vao", "views_vao"):
-            vao = getattr(self, name, None)
-            if vao is not None:
-                vao.release()
-                setattr(self, name, None)
+        if self.panel_vao is None:
+            return
+        self.panel_vao.release()
+        self.views_vao.release()
+        self.programs.put(self.panel_prog)
+        self.programs.put(self.views_prog)
+        self.panel_vao = self.views_vao = None

@@ -1,0 +1,50 @@
+"""HRT, the hybrid rendering technique (Xing et al. 2020): reference G-buffers (stage 1),
+dense views by compute reprojection and hole filling (stage 2), deferred shading fused
+with interleaving (stages 3+4)."""
+from __future__ import annotations
+
+from ..stages.dense import DenseViews
+from ..stages.gbuffer import GBuffers
+from ..stages.shade import DeferredShading
+from . import Method, register
+
+
+@register
+class HRT(Method):
+    name = "hrt"
+
+    def gbuffers(self) -> GBuffers:
+        r = self.r
+        rig = r.rig
+        return r.stage("gbuffers", (rig.refs, rig.view_size),
+                       lambda: GBuffers(r.ctx, r.programs, rig.view_size, rig.refs))
+
+    def dense(self) -> DenseViews:
+        r = self.r
+        rig = r.rig
+        return r.stage("dense", (rig.views, rig.refs, rig.view_size, r.fill),
+                       lambda: DenseViews(r.ctx, r.programs, r.cams, r.layout, r.fill))
+
+    def shading(self) -> DeferredShading:
+        r = self.r
+        rig = r.rig
+        return r.stage("shading", (rig.refs, r.layout),
+                       lambda: DeferredShading(r.ctx, r.programs, r.layout, rig.refs, r.scene_defs))
+
+    def prepare(self, frame):
+        r = self.r
+        gbuf = self.gbuffers()
+        with r.timer.stage("gbuffer"):
+            gbuf.render(r.geometry, r.ref_buffer, frame)
+        self.dense().run(gbuf, r.cams, r.timer)
+
+    def render_panel(self, framebuffer):
+        r = self.r
+        with r.timer.stage("shade_interleave"):
+            self.shading().render_panel(framebuffer, r.panel_map, r.scene, r.cams, r.view_buffer,
+                                        self.gbuffers(), self.dense())
+
+    def views(self):
+        r = self.r
+        with r.timer.stage("shade_views"):
+            return self.shading().render_views(r.scene, r.cams, r.view_buffer, self.gbuffers(), self.dense())
