@@ -75,6 +75,7 @@ def _gl():
             "glActiveTexture": (None, [u]),
             "glPixelStorei": (None, [u, i]),
             "glGetTexImage": (None, [u, i, u, u, p]),
+            "glTexSubImage3D": (None, [u, i, i, i, i, i, i, i, u, u, p]),
         }
         for fname, (res, args) in sig.items():
             fn = getattr(_lib, fname)
@@ -117,6 +118,44 @@ def read_depth_array(glo: int, size: tuple[int, int], layers: int):
     g.glGetTexImage(GL_TEXTURE_2D_ARRAY, 0, GL_DEPTH_COMPONENT, GL_FLOAT, out.ctypes.data_as(ctypes.c_void_p))
     g.glBindTexture(GL_TEXTURE_2D_ARRAY, 0)
     return out
+
+
+def unbind_framebuffer(ctx) -> None:
+    """Bind the default framebuffer (name 0), so the one bound so far can be released.
+
+    moderngl rebinds 'the current framebuffer' after creating a new one; if that
+    one was released meanwhile, the rebind raises GL_INVALID_OPERATION."""
+    home = ctx.screen
+    if home is None:
+        extra = ctx.extra if isinstance(ctx.extra, dict) else {}
+        home = extra.get("hrtgl_home")
+        if home is None:
+            home = ctx.detect_framebuffer(0)
+            extra["hrtgl_home"] = home
+            ctx.extra = extra
+    home.use()
+
+
+def release_framebuffer(ctx, framebuffer, *attachments) -> None:
+    """Release a framebuffer (and given attachments), unbinding it first if bound."""
+    if getattr(ctx, "fbo", None) is framebuffer:
+        unbind_framebuffer(ctx)
+    framebuffer.release()
+    for a in attachments:
+        a.release()
+
+
+def write_depth_array(glo: int, data) -> None:
+    """Upload (layers, H, W) float32 window depths (rows bottom-up) into a depth array."""
+    import numpy as np
+    data = np.ascontiguousarray(data, dtype=np.float32)
+    layers, h, w = data.shape
+    g = _gl()
+    g.glBindTexture(GL_TEXTURE_2D_ARRAY, glo)
+    g.glPixelStorei(0x0CF5, 4)  # GL_UNPACK_ALIGNMENT
+    g.glTexSubImage3D(GL_TEXTURE_2D_ARRAY, 0, 0, 0, 0, w, h, layers, GL_DEPTH_COMPONENT, GL_FLOAT,
+                      data.ctypes.data_as(ctypes.c_void_p))
+    g.glBindTexture(GL_TEXTURE_2D_ARRAY, 0)
 
 
 class LayeredTarget:
@@ -178,6 +217,8 @@ class LayeredTarget:
         if getattr(self, "_released", False):
             return
         gl = _gl()
+        if getattr(self, "framebuffer", None) is not None and getattr(self.ctx, "fbo", None) is self.framebuffer:
+            unbind_framebuffer(self.ctx)
         if getattr(self, "fbo_glo", 0):
             gl.glDeleteFramebuffers(1, ctypes.byref(ctypes.c_uint(self.fbo_glo)))
             self.fbo_glo = 0

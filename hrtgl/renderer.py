@@ -15,6 +15,7 @@ import numpy as np
 from .cameras import CameraArray, Rig, check_rig, resolve_rig
 from .context import create_context, renderer_string
 from .display import Display
+from .gl import release_framebuffer
 from .errors import HrtglError
 from .methods import REGISTRY
 from .scene import Scene
@@ -188,8 +189,8 @@ class Renderer:
             return
         for name in reversed(list(self._stages)):
             self._stages.pop(name)[1].release()
-        for obj in (self._panel_fbo or ()):
-            obj.release()
+        if self._panel_fbo is not None:
+            release_framebuffer(self.ctx, *self._panel_fbo)
         self._panel_fbo = None
         for buf in (self.view_buffer, self.ref_buffer):
             if buf is not None:

@@ -21,6 +21,7 @@ from .common import (FILL_MODES, HOLEFILL_WG, SAME_SURFACE, KEY_IMAGE, LINK_IMAG
 EMPTY_KEY = 0xFFFFFFFF
 BYTES_PER_PIXEL = 8
 MIN_SEPARATION = 1e-3  # surfaces this fraction of the depth range apart must never swap
+MAX_DEPTH_BITS = 20    # float32 log() resolves ~1e-7 of the log range: finer bins would be noise
 
 
 @dataclass(frozen=True)
@@ -63,7 +64,7 @@ def required_depth_bits(near: float, far: float) -> int:
 def key_layout(width: int, refs: int, near: float, far: float) -> KeyLayout:
     x_bits = width.bit_length()          # x <= width - 1 < 2**x_bits - 1: a key is never EMPTY_KEY
     rank_bits = (refs - 1).bit_length()
-    depth_bits = 32 - x_bits - rank_bits
+    depth_bits = min(32 - x_bits - rank_bits, MAX_DEPTH_BITS)
     need = required_depth_bits(near, far)
     if depth_bits < need:
         raise HrtglError(

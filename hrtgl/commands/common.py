@@ -1,0 +1,92 @@
+"""Arguments and set-up shared by the commands."""
+from __future__ import annotations
+
+import argparse
+import os
+import re
+
+from ..errors import HrtglError
+
+VIEW_SIZE = re.compile(r"^(\d+)x(\d+)$")
+
+
+def view_size(text: str) -> tuple[int, int]:
+    m = VIEW_SIZE.match(text.strip())
+    if not m:
+        raise argparse.ArgumentTypeError(f"'{text}' is not WIDTHxHEIGHT (e.g. 1024x768)")
+    w, h = int(m.group(1)), int(m.group(2))
+    if not (16 <= w <= 16384 and 16 <= h <= 16384):
+        raise argparse.ArgumentTypeError(f"'{text}': each side must be in 16..16384")
+    return w, h
+
+
+def positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not an integer") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"'{text}' must be at least 1")
+    return value
+
+
+def finite_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
+    if value != value or value in (float("inf"), float("-inf")):
+        raise argparse.ArgumentTypeError(f"'{text}' must be finite")
+    return value
+
+
+def add_scene_args(p, methods=True) -> None:
+    p.add_argument("scene", help="scene TOML file")
+    p.add_argument("--display", default="seed-8k", metavar="PROFILE",
+                   help="display profile: built-in name (seed-8k, test-small) or TOML path (default seed-8k)")
+    p.add_argument("--views", type=positive_int, metavar="N", help="number of views (default: display's)")
+    p.add_argument("--refs", type=positive_int, metavar="M", help="number of reference views (default 4)")
+    p.add_argument("--view-size", type=view_size, metavar="WxH", help="size of each view (default: display's)")
+    p.add_argument("--zero-parallax", type=finite_float, metavar="D", help="zero-parallax distance d_h")
+    p.add_argument("--viewing-angle", type=finite_float, metavar="DEG", help="viewing angle in degrees")
+    p.add_argument("--fill", choices=("linear", "background"), default="linear",
+                   help="hole fill: seed Eq. 5 interpolation, or depth-aware (prefer background)")
+
+
+def rig_overrides(args) -> dict:
+    return dict(views=args.views, refs=args.refs, view_size=args.view_size,
+                zero_parallax=args.zero_parallax, viewing_angle=args.viewing_angle)
+
+
+def load_inputs(args):
+    from ..display import load_display
+    from ..scene import load_scene
+    scene = load_scene(args.scene)
+    display = load_display(args.display)
+    return scene, display
+
+
+def cpu_count() -> int:
+    return os.cpu_count() or 1
+
+
+def git_commit() -> str | None:
+    """The commit of the hrtgl checkout this runs from, if it is one."""
+    import subprocess
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[2]
+    if not (root / ".git").exists():
+        return None
+    try:
+        out = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"], capture_output=True,
+                             text=True, timeout=5)
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+    return out.stdout.strip() or None
+
+
+def frame_range(frames: int | None, scene) -> range:
+    count = frames if frames is not None else 1
+    if count < 1:
+        raise HrtglError(f"--frames {count}: must be at least 1")
+    return range(count)

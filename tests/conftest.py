@@ -1,0 +1,66 @@
+"""One EGL context for the whole test session; every test starts and ends without a GL error."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENES = ROOT / "scenes"
+
+
+@pytest.fixture(scope="session")
+def ctx():
+    from hrtgl.context import create_context
+    context = create_context()
+    yield context
+    context.release()
+
+
+@pytest.fixture(autouse=True)
+def _gl_error_check(request):
+    """Assert ctx.error == GL_NO_ERROR before and after each test that uses the context."""
+    if "ctx" not in request.fixturenames:
+        yield
+        return
+    context = request.getfixturevalue("ctx")
+    assert context.error == "GL_NO_ERROR", "GL error left by an earlier test"
+    yield
+    assert context.error == "GL_NO_ERROR", "GL error raised by this test"
+
+
+@pytest.fixture(scope="session")
+def small_display():
+    from hrtgl.display import load_display
+    return load_display("test-small")
+
+
+@pytest.fixture(scope="session")
+def knot():
+    from hrtgl.scene import load_scene
+    return load_scene(SCENES / "knot.toml")
+
+
+def write_scene(tmp_path: Path, text: str, name: str = "scene.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+MINIMAL_SCENE = """
+[camera]
+position = [0.0, 0.0, 5.0]
+target = [0.0, 0.0, 0.0]
+fov_y = 40.0
+near = 0.5
+far = 50.0
+
+[[lights]]
+position = [3.0, 3.0, 5.0]
+
+[[objects]]
+primitive = "icosphere"
+params = { radius = 1.0, subdivisions = 3 }
+[objects.material]
+diffuse = [0.8, 0.4, 0.2]
+"""

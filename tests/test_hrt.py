@@ -1,0 +1,215 @@
+"""HRT core: key packing, the dense stage against a numpy model, references, quality."""
+import numpy as np
+import pytest
+
+from conftest import SCENES, write_scene
+from hrtgl import gl
+from hrtgl.cameras import CameraArray, Rig, spacing_from_angle
+from hrtgl.metrics import count_nonfinite, psnr_per_view
+from hrtgl.renderer import Renderer
+from hrtgl.scene import Camera, load_scene
+from hrtgl.shaders import ProgramCache
+from hrtgl.stages.dense import EMPTY_KEY, DenseViews, key_layout, required_depth_bits
+from hrtgl.stages.gbuffer import GBuffers
+from hrtgl.stages.common import StageTimer
+
+# ------------------------------------------------------------------ key packing
+
+
+def test_key_roundtrip_and_order():
+    lay = key_layout(1024, 4, 0.1, 100.0)
+    assert (lay.x_bits, lay.rank_bits, lay.depth_bits) == (11, 2, 19)
+    rng = np.random.default_rng(0)
+    d, r, x = rng.integers(0, lay.depth_max, 1000), rng.integers(0, 4, 1000), rng.integers(0, 1024, 1000)
+    key = lay.pack(d, r, x)
+    assert all(np.array_equal(a, b) for a, b in zip(lay.unpack(key), (d, r, x)))
+    assert np.all(key != EMPTY_KEY)
+    # depth dominates the order, then rank, then x
+    assert lay.pack(5, 3, 1023) < lay.pack(6, 0, 0) and lay.pack(5, 0, 1023) < lay.pack(5, 1, 0)
+
+
+@pytest.mark.parametrize("near,far", [(0.1, 100.0), (0.5, 40.0), (1e-3, 1e4), (1.0, 1.001e3)])
+def test_depth_precision_never_swaps(near, far):
+    lay = key_layout(1024, 4, near, far)
+    assert lay.depth_bits >= required_depth_bits(near, far)
+    z1 = np.geomspace(near, far, 20000)[:-1]
+    z1 = z1[z1 + 1e-3 * (far - near) < far]
+    z2 = z1 + 1e-3 * (far - near)
+    b1, b2 = lay.depth_bin(z1, near, far), lay.depth_bin(z2, near, far)
+    assert np.all(b1 < b2)
+
+
+def test_too_many_bits_is_an_error():
+    from hrtgl.errors import HrtglError
+    with pytest.raises(HrtglError, match="depth bits"):
+        key_layout(16384, 64, 1e-4, 1e4)
+
+
+# ------------------------------------------------------------------ dense stage vs numpy
+
+
+def numpy_dense(z, cams, lay, fill):
+    """Reference model of stage 2 from the method notes: forward warp by
+    dx * (1 - d_h / z) * W / w_zpp, nearest surface wins; the target's nearest
+    reference first, others only where it left nothing; then row fill."""
+    rig = cams.rig
+    m, h, w = z.shape
+    n = rig.views
+    refs = rig.ref_views
+    ranks = cams.reference_ranks()
+    near, far = cams.camera.near, cams.camera.far
+    primary = np.full((n, h, w), EMPTY_KEY, np.uint64)
+    others = np.full((n, h, w), EMPTY_KEY, np.uint64)
+    px_per_unit = np.float32(w / cams.zpp_width)
+    for r in range(m):
+        bg = ~np.isfinite(z[r])
+        zr = np.where(bg, far, z[r]).astype(np.float32)
+        factor = np.where(bg, px_per_unit, (np.float32(1) - np.float32(rig.zero_parallax) / zr) * px_per_unit)
+        dbin = np.where(bg, lay.depth_max, lay.depth_bin(zr, near, far))
+        for v in range(n):
+            dx = np.float32(cams.offsets[v]) - np.float32(cams.offsets[refs[r]])
+            tx = np.floor(np.arange(w, dtype=np.float32)[None, :] + np.float32(0.5) + dx * factor).astype(np.int64)
+            key = lay.pack(dbin, ranks[v, r], np.broadcast_to(np.arange(w), (h, w))).astype(np.uint64)
+            target = primary if ranks[v, r] == 0 else others
+            ok = (tx >= 0) & (tx < w)
+            yy = np.broadcast_to(np.arange(h)[:, None], (h, w))
+            np.minimum.at(target[v], (yy[ok], tx[ok]), key[ok])
+    keys = np.where(primary != EMPTY_KEY, primary, others)
+    links = np.zeros((n, h, w), np.uint64)
+    out = keys.copy()
+    for v in range(n):
+        for y in range(h):
+            row = keys[v, y]
+            valid = np.flatnonzero(row != EMPTY_KEY)
+            for x in np.flatnonzero(row == EMPTY_KEY):
+                left = valid[valid < x].max() if np.any(valid < x) else -1
+                right = valid[valid > x].min() if np.any(valid > x) else -1
+                kl = row[left] if left >= 0 else EMPTY_KEY
+                kr = row[right] if right >= 0 else EMPTY_KEY
+                dl_, dr_ = lay.unpack(kl)[0], lay.unpack(kr)[0]
+                bl, br = dl_ == lay.depth_max, dr_ == lay.depth_max
+                if left < 0 or right < 0:
+                    out[v, y, x] = kr if left < 0 else kl
+                    continue
+                interp = not bl and not br
+                if fill == "background":
+                    from hrtgl.stages.dense import same_surface_bins
+                    from hrtgl.stages.common import SAME_SURFACE
+                    interp = interp and abs(int(dl_) - int(dr_)) <= same_surface_bins(lay, near, far, SAME_SURFACE)
+                if interp:
+                    out[v, y, x] = kl
+                    t = (x - left) / (right - left)
+                    links[v, y, x] = ((right - x) << 16) | int(np.clip(np.round(t * 65535), 1, 65534))
+                elif fill == "background":
+                    out[v, y, x] = (kl if bl else kr) if (bl or br) else (kl if dl_ >= dr_ else kr)
+                else:
+                    out[v, y, x] = kl if (x - left) <= (right - x) else kr
+    return out.astype(np.uint32), links.astype(np.uint32)
+
+
+@pytest.mark.parametrize("fill", ["linear", "background"])
+def test_dense_stage_matches_numpy_model(ctx, fill):
+    cam = Camera(position=(0, 0, 5), target=(0, 0, 0), fov_y=40.0, near=0.5, far=50.0)
+    w, h, n, m = 48, 6, 7, 3
+    rig = Rig(views=n, refs=m, zero_parallax=5.0, spacing=spacing_from_angle(20, 5.0, n), viewing_angle=20,
+              view_size=(w, h))
+    cams = CameraArray(cam, rig)
+    lay = key_layout(w, m, cam.near, cam.far)
+    rng = np.random.default_rng(3)
+
+    def level(z):   # the centre of z's depth bin: GPU and numpy float32 logs then agree on the bin
+        b = lay.depth_bin(z, cam.near, cam.far)
+        return cam.near * (cam.far / cam.near) ** ((b + 0.5) / (lay.depth_max - 1))
+
+    # two surfaces at known depths (a near band over a far plane), some background, per reference
+    z = np.full((m, h, w), level(12.0))
+    z[:, :, 15:27] = level(3.0)
+    z[:, 2, 30:36] = np.inf            # nothing drawn there
+    z[:, 4] = level(rng.choice([2.0, 3.5, 6.0, 9.0, 14.0, 20.0], (m, w)))
+    raw = np.where(np.isfinite(z), cam.near * cam.far / (z * (cam.far - cam.near)) - cam.near / (cam.far - cam.near), 0)
+    raw = raw.astype(np.float32)
+    z32 = np.where(raw > 0, cam.near * cam.far / (raw.astype(np.float64) * (cam.far - cam.near) + cam.near), np.inf)
+    programs = ProgramCache(ctx)
+    gbuf = GBuffers(ctx, programs, (w, h), m)
+    dense = DenseViews(ctx, programs, cams, lay, fill)
+    try:
+        gl.write_depth_array(gbuf.target.depth_glo, raw[:, ::-1])
+        dense.run(gbuf, cams, StageTimer(ctx))
+        keys, links = dense.read_keys(), dense.read_links()
+        stats = dense.stats()
+    finally:
+        dense.release()
+        gbuf.release()
+        programs.release()
+    ref_keys, ref_links = numpy_dense(z32, cams, lay, fill)
+    assert np.array_equal(keys, ref_keys)
+    assert np.array_equal(links, ref_links)
+    assert stats["unfilled"] == 0 and stats["holes"] > 0
+    # the known winner: where the near band lands, it hides the far plane
+    depth, _, _ = lay.unpack(keys[:, 1])
+    assert np.any(depth == lay.depth_bin(3.0, cam.near, cam.far))
+
+
+# ------------------------------------------------------------------ renders
+
+
+@pytest.fixture(scope="module")
+def knot_small(ctx, knot, small_display):
+    with Renderer(knot, small_display, ctx=ctx) as r:
+        hrt = r.views(0)
+        stats = r.dense_stats()
+        gbuf = r.gbuffers()
+        keys = r.method_impl("hrt").dense().read_keys()
+        layout, rig = r.layout, r.rig
+        panel = r.panel(0)
+        truth = r.views(0, method="ecvir")
+    return dict(hrt=hrt, truth=truth, stats=stats, gbuf=gbuf, keys=keys, layout=layout, rig=rig, panel=panel)
+
+
+def test_reference_views_exact(knot_small):
+    """A dense view whose camera coincides with a reference shows that reference's pixels, exactly."""
+    lay, rig, keys = knot_small["layout"], knot_small["rig"], knot_small["keys"]
+    h, w = keys.shape[1:]
+    for i, v in enumerate(rig.ref_views):
+        depth, rank, x = lay.unpack(keys[v])
+        assert np.all(rank == 0)                              # its own reference is nearest
+        assert np.array_equal(x, np.broadcast_to(np.arange(w), (h, w)))
+    p = psnr_per_view(knot_small["hrt"], knot_small["truth"])
+    assert np.all(p[list(rig.ref_views)] > 50.0)              # only 8-bit material quantization differs
+
+
+def test_quality_against_ecvir(knot_small):
+    p = psnr_per_view(knot_small["hrt"], knot_small["truth"])
+    assert p.mean() >= 36.0, p
+    assert knot_small["stats"]["unfilled"] == 0
+    assert count_nonfinite(knot_small["gbuf"]) == 0
+    assert knot_small["panel"].shape == (288, 384, 3)
+
+
+def highlight_x(view, rows, cols):
+    """Column of the brightest pixel in a window (the specular highlight)."""
+    window = view[rows, cols].astype(float).sum(-1)
+    return cols.start + np.unravel_index(window.argmax(), window.shape)[1]
+
+
+def test_specular_highlight_moves_like_ecvir(ctx, small_display):
+    scene = load_scene(SCENES / "spheres.toml")
+    with Renderer(scene, small_display, ctx=ctx, views=16, viewing_angle=40.0) as r:
+        hrt = r.views(0)
+        truth = r.views(0, method="ecvir")
+        cams = r.cams
+        centre = np.array([3.6, 0.0, 0.0])                    # the shininess-512 sphere
+        sphere_x = [cams.project(v, [centre])[0][0, 0] for v in range(16)]
+    h = hrt.shape[1]
+    rows = slice(h // 2 - 30, h // 2 + 10)
+    hl_hrt, hl_true = [], []
+    for v in range(16):
+        cols = slice(int(sphere_x[v]) - 14, int(sphere_x[v]) + 14)
+        hl_hrt.append(highlight_x(hrt[v], rows, cols))
+        hl_true.append(highlight_x(truth[v], rows, cols))
+    hl_hrt, hl_true = np.array(hl_hrt), np.array(hl_true)
+    # the highlight slides over the sphere between the end views (view-dependent) ...
+    rel_true = hl_true - np.array(sphere_x)
+    assert abs(rel_true[-1] - rel_true[0]) >= 2.0
+    # ... and HRT's follows ECVIR's in every view
+    assert np.all(np.abs(hl_hrt - hl_true) <= 1), (hl_hrt, hl_true)
