@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import os
 import re
-from importlib import resources
 from pathlib import Path
 
 from .errors import HrtglError
@@ -26,12 +25,9 @@ def shader_dir() -> Path:
     env = os.environ.get("HRTGL_GLSL_DIR")
     if env:
         return Path(env)
-    try:
-        packaged = Path(str(resources.files("hrtgl._glsl")))
-        if (packaged / "common_shading.glsl").is_file():
-            return packaged
-    except (ModuleNotFoundError, TypeError):
-        pass
+    packaged = Path(__file__).resolve().parent / "_glsl"   # a plain pip install: package data
+    if (packaged / "common_shading.glsl").is_file():
+        return packaged
     repo = Path(__file__).resolve().parent.parent / "glsl"
     if repo.is_dir():
         return repo

@@ -63,3 +63,15 @@ def test_bad_input_one_line(tmp_path):
         assert res.returncode == 2, (args, res.stderr)
         assert res.stderr.count("\n") == 1 and needle in res.stderr, res.stderr
         assert "Traceback" not in res.stderr
+
+
+def test_installed_package_is_complete():
+    """Every subpackage of the source tree is listed in setup.cfg (a plain pip install ships it)."""
+    import configparser
+    from conftest import ROOT
+    cfg = configparser.ConfigParser()
+    cfg.read(ROOT / "setup.cfg")
+    listed = set(cfg["options"]["packages"].split())
+    found = {".".join(p.relative_to(ROOT).parts[:-1]) for p in (ROOT / "hrtgl").rglob("__init__.py")}
+    assert found <= listed, found - listed
+    assert "hrtgl._glsl" in listed and cfg["options"]["package_dir"].split() == ["hrtgl._glsl", "=", "glsl"]
