@@ -2,7 +2,7 @@
 // Stages 3+4 fused: for each panel subpixel, find its view (Eq. 11) and position,
 // read that view's dense G-buffer sample and shade it with the view's own eye.
 // Only displayed subpixels are shaded.
-#include "common_dense.glsl"
+#include "common_deferred.glsl"
 #include "common_interleave.glsl"
 
 out vec4 frag_color;

@@ -1,7 +1,7 @@
 #version 430
 // Evaluation path: the same deferred shading as shade_interleave.frag, written to
 // every pixel of every dense view (one layer per view) so views can be compared.
-#include "common_dense.glsl"
+#include "common_deferred.glsl"
 
 flat in int v_layer;
 uniform int layer_base;

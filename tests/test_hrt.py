@@ -134,7 +134,7 @@ def test_dense_stage_matches_numpy_model(ctx, fill):
     dense = DenseViews(ctx, programs, cams, lay, fill)
     try:
         gl.write_depth_array(gbuf.target.depth_glo, raw[:, ::-1])
-        dense.run(gbuf, cams, StageTimer(ctx))
+        dense.run(gbuf.target.depth_glo, cams, StageTimer(ctx))
         keys, links = dense.read_keys(), dense.read_links()
         stats = dense.stats()
     finally:

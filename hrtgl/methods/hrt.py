@@ -36,7 +36,7 @@ class HRT(Method):
         gbuf = self.gbuffers()
         with r.timer.stage("gbuffer"):
             gbuf.render(r.geometry, r.ref_buffer, frame)
-        self.dense().run(gbuf, r.cams, r.timer)
+        self.dense().run(gbuf.target.depth_glo, r.cams, r.timer)
 
     def render_panel(self, framebuffer):
         r = self.r

@@ -106,9 +106,10 @@ class DenseViews:
         self.stats_buffer = ctx.buffer(reserve=8)
         set_uniform(self.reproject, "ref_view", np.asarray(rig.ref_views, dtype=np.int32))
 
-    def run(self, gbuffers, cams, timer) -> None:
-        """Clear, reproject, fill. ``cams``: the current camera array (d_h and spacing may
-        change between frames without reallocating anything)."""
+    def run(self, depth_glo: int, cams, timer) -> None:
+        """Clear, reproject, fill, from the references' depth array ``depth_glo``.
+        ``cams``: the current camera array (d_h and spacing may change between frames
+        without reallocating anything)."""
         w, h = self.size
         set_camera(self.reproject, cams)
         set_uniform(self.reproject, "px_per_unit", float(w / cams.zpp_width))
@@ -117,7 +118,7 @@ class DenseViews:
             gl.clear_texture_u32(self.links.glo, EMPTY_KEY)
             self.stats_buffer.write(np.zeros(2, np.uint32).tobytes())
         with timer.stage("reproject"):
-            gl.bind_texture_array(UNIT_REF_DEPTH, gbuffers.target.depth_glo)
+            gl.bind_texture_array(UNIT_REF_DEPTH, depth_glo)
             set_uniform(self.reproject, "ref_depth", UNIT_REF_DEPTH)
             self.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
             self.links.bind_to_image(LINK_IMAGE, read=True, write=True)
