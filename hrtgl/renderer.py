@@ -10,6 +10,8 @@ Methods (hrtgl/methods/): 'hrt' (the hybrid rendering technique), 'ecvir'
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from .cameras import CameraArray, Rig, check_rig, resolve_rig
@@ -104,6 +106,21 @@ class Renderer:
         self.ref_buffer = self.ctx.buffer(records[list(new.ref_views)].tobytes())
         self._ready = None
         return new
+
+    def set_camera(self, camera) -> None:
+        """Move the centre camera (position, target, up, fov_y; near and far stay): the camera
+        array is rebuilt, no array is reallocated. A bad camera raises HrtglError, keeps the old."""
+        old = self.scene.camera
+        if (camera.near, camera.far) != (old.near, old.far):
+            raise HrtglError(f"camera near/far {camera.near:g}/{camera.far:g}: must stay "
+                             f"{old.near:g}/{old.far:g} (the depth-key layout depends on them)")
+        self.scene = replace(self.scene, camera=camera)
+        try:
+            self.set_rig(self.rig)
+        except HrtglError:
+            self.scene = replace(self.scene, camera=old)
+            self.set_rig(self.rig)
+            raise
 
     def set_fill(self, fill: str) -> None:
         self._check_fill(fill)
