@@ -76,6 +76,8 @@ def _gl():
             "glPixelStorei": (None, [u, i]),
             "glGetTexImage": (None, [u, i, u, u, p]),
             "glTexSubImage3D": (None, [u, i, i, i, i, i, i, i, u, u, p]),
+            "glReadBuffer": (None, [u]),
+            "glReadPixels": (None, [i, i, i, i, u, u, p]),
         }
         for fname, (res, args) in sig.items():
             fn = getattr(_lib, fname)
@@ -143,6 +145,32 @@ def release_framebuffer(ctx, framebuffer, *attachments) -> None:
     framebuffer.release()
     for a in attachments:
         a.release()
+
+
+GL_READ_FRAMEBUFFER = 0x8CA8
+GL_READ_FRAMEBUFFER_BINDING = 0x8CAA
+GL_BACK = 0x0405
+GL_RGB = 0x1907
+GL_UNSIGNED_BYTE = 0x1401
+
+
+def read_window(size: tuple[int, int]):
+    """The window's back buffer (default framebuffer 0) as (H, W, 3) uint8, rows bottom-up.
+
+    moderngl's ``ctx.screen.read`` selects GL_COLOR_ATTACHMENT0 as the read buffer, which is
+    GL_INVALID_OPERATION on the default framebuffer (Mesa 22, moderngl 5.13); this reads GL_BACK."""
+    import numpy as np
+    g = _gl()
+    w, h = size
+    out = np.empty((h, w, 3), dtype=np.uint8)
+    bound = ctypes.c_int(0)
+    g.glGetIntegerv(GL_READ_FRAMEBUFFER_BINDING, ctypes.byref(bound))
+    g.glBindFramebuffer(GL_READ_FRAMEBUFFER, 0)
+    g.glReadBuffer(GL_BACK)
+    g.glPixelStorei(0x0D05, 1)  # GL_PACK_ALIGNMENT
+    g.glReadPixels(0, 0, w, h, GL_RGB, GL_UNSIGNED_BYTE, out.ctypes.data_as(ctypes.c_void_p))
+    g.glBindFramebuffer(GL_READ_FRAMEBUFFER, bound.value)
+    return out
 
 
 def write_depth_array(glo: int, data) -> None:

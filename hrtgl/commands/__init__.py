@@ -1,4 +1,4 @@
 """CLI commands, one module each with ``add_parser(subparsers)`` and ``run(args)``."""
-from . import compare, render
+from . import compare, play, render
 
-COMMANDS = [render, compare]
+COMMANDS = [render, compare, play]
