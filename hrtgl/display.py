@@ -6,6 +6,9 @@ Every supported lens model reduces to one linear phase per subpixel:
     view(k, l)  = floor(phase * N + EPS) mod N  (phase -> 1 - phase when inverted)
 
 For Eq. 11, ``a = 1 / P``, ``b = -3 tan(alpha) / P``, ``c = offset / P``.
+On a BGR panel (``subpixel_order``) k is the subpixel's position, so the
+blue channel of pixel x takes the phase of column 3x and red that of 3x + 2.
+Looking Glass calibrations (hrtgl/lookingglass.py) reduce to the same form.
 The GPU receives the column term ``frac(a k + c)`` and the row term
 ``frac(b l)`` as float32 tables computed here in float64, so a subpixel's
 view is exact even on a 23040-subpixel-wide panel. ``EPS`` decides phases
@@ -26,6 +29,8 @@ from .tomlread import Table, load_toml
 
 EPS = 1e-4  # in views; see module docstring
 MAX_PANEL = 16384  # llvmpipe's (and most GPUs') largest texture / framebuffer side
+# [panel] subpixel_order: where the R, G, B subpixels of a pixel sit, left to right
+SUBPIXEL_ORDERS = {"rgb": (0, 1, 2), "bgr": (2, 1, 0)}
 
 
 @dataclass(frozen=True)
@@ -47,6 +52,7 @@ class Display:
     phase_b: float = 0.0
     phase_c: float = 0.0
     source: str = ""
+    subpixel_order: tuple[int, int, int] = (0, 1, 2)  # position of R, G, B in the pixel: RGB stripe, or (2, 1, 0) BGR
 
     @property
     def size(self) -> tuple[int, int]:
@@ -54,7 +60,8 @@ class Display:
 
     def phase_tables(self) -> tuple[np.ndarray, np.ndarray]:
         """(column term over 3*width subpixels, row term over height rows), float64 in [0, 1)."""
-        k = np.arange(3 * self.width, dtype=np.float64)
+        k = np.arange(3 * self.width, dtype=np.int64)
+        k = (k - k % 3 + np.asarray(self.subpixel_order, dtype=np.int64)[k % 3]).astype(np.float64)
         l = np.arange(self.height, dtype=np.float64)
         col = np.mod(self.phase_a * k + self.phase_c, 1.0)
         row = np.mod(self.phase_b * l, 1.0)
@@ -89,7 +96,7 @@ def phase_to_view(phase: np.ndarray, n_views: int, invert: bool) -> np.ndarray:
 
 def builtin_profiles() -> dict[str, Path]:
     base = Path(str(resources.files("hrtgl.displays")))
-    return {p.stem: p for p in sorted(base.glob("*.toml"))}
+    return {p.stem: p for p in sorted(base.glob("*.toml")) + sorted(base.glob("*.json"))}
 
 
 def load_display(name_or_path) -> Display:
@@ -101,7 +108,8 @@ def load_display(name_or_path) -> Display:
     else:
         path = Path(text)
         if not path.exists() and path.suffix == "":
-            raise HrtglError(f"unknown display profile '{text}' (built-in: {', '.join(profiles)}; or a .toml path)")
+            raise HrtglError(f"unknown display profile '{text}' (built-in: {', '.join(profiles)}; "
+                             "or a .toml path, or a Looking Glass visual.json)")
     if path.suffix.lower() == ".json":
         from .lookingglass import load_visual_json  # Looking Glass calibration
         return load_visual_json(path)
@@ -115,6 +123,7 @@ def _parse(top: Table, path: Path) -> Display:
     width = panel.integer("width", required=True, lo=1, hi=MAX_PANEL)
     height = panel.integer("height", required=True, lo=1, hi=MAX_PANEL)
     pitch = panel.number("pixel_pitch_mm", 0.1, lo=0.0, lo_open=True)
+    order = SUBPIXEL_ORDERS[panel.string("subpixel_order", "rgb", choices=set(SUBPIXEL_ORDERS))]
     panel.finish()
 
     lens = top.table("lens", required=True)
@@ -168,4 +177,4 @@ def _parse(top: Table, path: Path) -> Display:
                    slant=slant, offset=offset, invert=invert, views=count, viewing_angle=angle,
                    view_size=(int(size[0]), int(size[1])), refs=refs,
                    phase_a=1.0 / period, phase_b=-slant / period, phase_c=offset / period,
-                   source=str(path))
+                   source=str(path), subpixel_order=order)
