@@ -100,9 +100,11 @@ def aspect_text(width: int, height: int) -> str:
     return f"{width / height:.4f}".rstrip("0").rstrip(".")
 
 
-def quilt_name(stem: str, cols: int, rows: int, width: int, height: int) -> str:
-    """Looking Glass convention: <stem>_qs{cols}x{rows}a{aspect}.png"""
-    return f"{stem}_qs{cols}x{rows}a{aspect_text(width, height)}.png"
+def quilt_name(stem: str, cols: int, rows: int, width: int, height: int, views: int | None = None) -> str:
+    """Looking Glass convention: <stem>_qs{cols}x{rows}a{aspect}.png, plus _v{views} when
+    fewer than cols * rows tiles hold views (hrtgl.quilts reads it back)."""
+    count = f"_v{views}" if views is not None and views < cols * rows else ""
+    return f"{stem}_qs{cols}x{rows}a{aspect_text(width, height)}{count}.png"
 
 
 def make_quilt(views: np.ndarray, cols: int | None = None, rows: int | None = None) -> np.ndarray:

@@ -19,7 +19,8 @@ def add_parser(sub):
     p.add_argument("--method", default="hrt", help="hrt (default), ecvir, or another registered method")
     p.add_argument("--frames", type=positive_int, metavar="K", help="number of frames (default 1)")
     p.add_argument("--out", metavar="DIR", help="output folder (default out/<scene name>)")
-    p.add_argument("--save-views", action="store_true", help="also write the views as one quilt PNG per frame")
+    p.add_argument("--save-views", "--quilt", dest="save_views", action="store_true",
+                   help="also write the views as one quilt PNG per frame (Looking Glass layout)")
     p.add_argument("--force", action="store_true", help="overwrite existing outputs")
     return p
 
@@ -27,7 +28,7 @@ def add_parser(sub):
 def output_names(scene_name: str, frame: int, frames: int, n: int, size) -> tuple[str, str]:
     cols, rows = quilt_grid(n, *size)
     stem = scene_name if frames == 1 else f"{scene_name}_{frame:04d}"
-    return f"panel_{frame:04d}.png", quilt_name(stem, cols, rows, *size)
+    return f"panel_{frame:04d}.png", quilt_name(stem, cols, rows, *size, views=n)
 
 
 def run(args) -> int:
