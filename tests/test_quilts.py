@@ -1,0 +1,163 @@
+"""Quilts in and out: names, tiles, the GPU interleave of a quilt, round trips, the CLI."""
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from conftest import ROOT, SCENES
+from hrtgl.errors import HrtglError
+from hrtgl.output import make_quilt, quilt_grid, quilt_name
+from hrtgl.quilts import (QuiltInterleaver, QuiltPlayback, QuiltSequence, load_quilt, parse_quilt_name,
+                          quilt_tiles)
+
+
+def test_parse_names():
+    info = parse_quilt_name("shot_qs8x6a0.75.png")
+    assert (info.cols, info.rows, info.aspect, info.views, info.stem) == (8, 6, 0.75, 48, "shot")
+    info = parse_quilt_name("/x/y/a_qs5x9a1.6.png")             # columns first: 5 columns, 9 rows
+    assert (info.cols, info.rows, info.views) == (5, 9, 45)
+    assert parse_quilt_name("knot_0003_qs4x4a1.3333_v14.png").views == 14
+    assert parse_quilt_name("knot_qs4x4a1.3333.png", views=10).views == 10
+    assert parse_quilt_name("q_QS2X3A1.png").tiles == 6
+    for name, match in [("plain.png", "not a quilt name"), ("a_qs0x4a1.png", "must be at least 1"),
+                        ("a_qs2x2a1_v5.png", "5 views: a 2x2 quilt holds 1..4"),
+                        ("a_qs64x64a1.png", "at most 2048 views")]:
+        with pytest.raises(HrtglError, match=match):
+            parse_quilt_name(name)
+    with pytest.raises(HrtglError, match="9 views"):
+        parse_quilt_name("a_qs2x4a1.png", views=9)
+
+
+def test_own_quilt_names_round_trip():
+    for n in (1, 7, 14, 16, 45, 100):
+        cols, rows = quilt_grid(n, 256, 192)
+        info = parse_quilt_name(quilt_name("s", cols, rows, 256, 192, views=n))
+        assert (info.cols, info.rows, info.views) == (cols, rows, n)
+
+
+def test_uneven_tiles():
+    """5 columns of a 4096-wide quilt are 819.2 px: tiles start at the rounded edge."""
+    rng = np.random.default_rng(1)
+    image = rng.integers(0, 256, (47, 103, 3), dtype=np.uint8)
+    views = quilt_tiles(image, 5, 3, 15)
+    assert views.shape == (15, 15, 20, 3)
+    for i in range(15):
+        col, row = i % 5, i // 5
+        x0 = round(col * 103 / 5)
+        top = 47 - round(row * 47 / 3) - 15
+        assert np.array_equal(views[i], image[top:top + 15, x0:x0 + 20])
+    even = rng.integers(0, 256, (6, 8, 4, 3), dtype=np.uint8)
+    assert np.array_equal(quilt_tiles(make_quilt(even, 4, 2), 4, 2, 6), even)
+
+
+def interleave_reference(display, views):
+    """numpy twin of glsl interleave.frag: each subpixel takes its channel from its view's
+    pixel under the subpixel's centre (nearest)."""
+    n, h, w, _ = views.shape
+    W, H = display.size
+    vmap = display.view_map(n).reshape(H, W, 3)
+    y_gl = (H - 1 - np.arange(H))[:, None, None]
+    x = np.arange(W)[None, :, None]
+    i = np.arange(3)[None, None, :]
+    px = np.clip(np.floor((x + (i + 0.5) / 3.0) * w / W).astype(int), 0, w - 1)
+    py = np.clip(np.floor((y_gl + 0.5) * h / H).astype(int), 0, h - 1)
+    row = h - 1 - py                                   # view rows top-down
+    return views[vmap, np.broadcast_to(row, vmap.shape), np.broadcast_to(px, vmap.shape),
+                 np.broadcast_to(i, vmap.shape)]
+
+
+@pytest.mark.parametrize("profile", ["test-small", "lg"])
+def test_gpu_quilt_interleave_matches_numpy(ctx, tmp_path, profile):
+    from hrtgl.display import load_display
+    from hrtgl.lookingglass import Calibration, display_from_calibration
+    if profile == "lg":
+        display = display_from_calibration(Calibration(pitch=50.1, slope=-5.87, center=0.05, viewCone=40.0,
+                                                       invView=True, DPI=300.0, screenW=90, screenH=120,
+                                                       flipSubp=True), views=12)
+        n, size = 12, (30, 40)
+    else:
+        display, n, size = load_display("test-small"), 16, (64, 48)
+    rng = np.random.default_rng(2)
+    views = rng.integers(0, 256, (n, size[1], size[0], 3), dtype=np.uint8)
+    with QuiltInterleaver(ctx, display) as q:
+        panel = q.panel(views)
+    assert np.array_equal(panel, interleave_reference(display, views))
+
+
+def test_ecvir_quilt_round_trip(ctx, tmp_path, knot, small_display):
+    """A quilt written from ECVIR's views and read back interleaves to ECVIR's own panel."""
+    from hrtgl.renderer import Renderer
+    with Renderer(knot, small_display, method="ecvir", views=6, ctx=ctx) as r:
+        views = r.views(0)
+        panel = r.panel(0)
+    cols, rows = quilt_grid(6, 256, 192)
+    path = tmp_path / quilt_name("knot", cols, rows, 256, 192, views=6)
+    Image.fromarray(make_quilt(views)).save(path)
+    back, info = load_quilt(path)
+    assert info.views == 6 and np.array_equal(back, views)
+    with QuiltInterleaver(ctx, small_display) as q:
+        assert np.array_equal(q.panel(back), panel)
+
+
+def test_playback_sequence(ctx, tmp_path, small_display):
+    from hrtgl.gl import release_framebuffer
+    rng = np.random.default_rng(3)
+    seqs = [rng.integers(0, 256, (8, 24, 32, 3), dtype=np.uint8) for _ in range(3)]
+    for i, views in enumerate(seqs):
+        Image.fromarray(make_quilt(views, 4, 2)).save(tmp_path / f"clip_{i:04d}_qs4x2a1.3333.png")
+    (tmp_path / "notes.txt").write_text("not a quilt")
+    seq = QuiltSequence(tmp_path)
+    assert len(seq) == 3 and seq.view_size == (32, 24) and seq.scene().name == "clip_0000"
+    rb = ctx.renderbuffer(small_display.size, 4)
+    fbo = ctx.framebuffer([rb])
+    play = QuiltPlayback(ctx, small_display, seq)
+    assert play.rig.views == 8
+    got = []
+    for frame in (0, 1, 2, 3):
+        play.render_to(fbo, frame)
+        data = np.frombuffer(fbo.read(components=3, alignment=1), np.uint8)
+        got.append(data.reshape(288, 384, 3)[::-1])
+    with pytest.raises(HrtglError, match="fixed by the quilt"):
+        play.set_rig(views=4)
+    play.close()
+    release_framebuffer(ctx, fbo, rb)
+    for frame, panel in enumerate(got):
+        assert np.array_equal(panel, interleave_reference(small_display, seqs[frame % 3]))
+    Image.fromarray(make_quilt(seqs[0][:4], 2, 2)).save(tmp_path / "clip_0009_qs2x2a1.3333.png")
+    with pytest.raises(HrtglError, match="unlike the first"):
+        QuiltSequence(tmp_path).views(3)
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(HrtglError, match="no quilts"):
+        QuiltSequence(tmp_path / "empty")
+    with pytest.raises(HrtglError, match="quilt folder not found"):
+        QuiltSequence(tmp_path / "none")
+
+
+def run_cli(*args, cwd):
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    return subprocess.run([sys.executable, "-m", "hrtgl", *map(str, args)], cwd=cwd, capture_output=True,
+                          text=True, timeout=300, env=env)
+
+
+def test_render_quilt_then_interleave_cli(tmp_path):
+    """render --quilt, then interleave the quilt: ECVIR's panel again, byte for byte; errors in one line."""
+    out = tmp_path / "r"
+    res = run_cli("render", SCENES / "knot.toml", "--display", "test-small", "--views", "7", "--method", "ecvir",
+                  "--quilt", "--out", out, cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    quilts = sorted(out.glob("knot_qs*.png"))
+    assert len(quilts) == 1 and quilts[0].name.endswith("_v7.png")      # 7 views in a grid of 8 tiles
+    res = run_cli("interleave", quilts[0], "--display", "test-small", cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    panel_path = out / "knot_panel.png"
+    assert res.stdout.splitlines()[0] == str(panel_path)
+    assert np.array_equal(np.asarray(Image.open(panel_path)), np.asarray(Image.open(out / "panel_0000.png")))
+    again = run_cli("interleave", quilts[0], "--display", "test-small", cwd=tmp_path)
+    assert again.returncode == 2 and "exists; use --force" in again.stderr and again.stderr.count("\n") == 1
+    bad = tmp_path / "broken_qs2x2a1.png"
+    bad.write_bytes(b"not a png")
+    res = run_cli("interleave", bad, "--display", "test-small", cwd=tmp_path)
+    assert res.returncode == 2 and "cannot decode the quilt image" in res.stderr
