@@ -6,6 +6,7 @@ transformed by record ``layer_base + i`` of the bound view buffer.
 """
 from __future__ import annotations
 
+import moderngl
 import numpy as np
 
 from ..meshes import MeshData, build_mesh
@@ -26,7 +27,7 @@ class SceneGeometry:
             vbo = ctx.buffer(interleaved.tobytes())
             ibo = ctx.buffer(mesh.indices.astype(np.uint32).tobytes())
             self._buffers.append((vbo, ibo))
-        self._vaos: dict[int, list] = {}
+        self._vaos: dict[int, tuple] = {}
 
     @property
     def triangles(self) -> int:
@@ -42,13 +43,23 @@ class SceneGeometry:
         return lo, hi
 
     def _vaos_for(self, prog):
-        key = prog.glo
+        key = id(prog)   # the entry holds prog, so the id stays its own
         if key not in self._vaos:
-            self._vaos[key] = [
+            self._drop_released()
+            self._vaos[key] = (prog, [
                 self.ctx.vertex_array(prog, [(vbo, "3f 3f", "in_position", "in_normal")], index_buffer=ibo,
                                       index_element_size=4)
-                for vbo, ibo in self._buffers]
-        return self._vaos[key]
+                for vbo, ibo in self._buffers])
+        return self._vaos[key][1]
+
+    def _drop_released(self):
+        """Release the VAOs of programs released since they were made (a pass rebuilt for new
+        rig values gets a new program; without this its old VAOs would leak)."""
+        for key, (prog, vaos) in list(self._vaos.items()):
+            if isinstance(prog.mglo, moderngl.InvalidObject):
+                for vao in vaos:
+                    vao.release()
+                del self._vaos[key]
 
     def draw(self, prog, frame: int, layer_base: int, instances: int) -> None:
         """Draw every object once per layer with its transform and material uniforms."""
@@ -65,7 +76,7 @@ class SceneGeometry:
             vao.render(instances=instances)
 
     def release(self):
-        for vaos in self._vaos.values():
+        for _, vaos in self._vaos.values():
             for vao in vaos:
                 vao.release()
         self._vaos.clear()
