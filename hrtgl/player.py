@@ -355,19 +355,22 @@ class Player:
                      + traceback.format_exc().rstrip())
         self._update_title()
 
-    def _clamped(self, name: str, value, lo, hi, why_lo: str, why_hi: str):
-        if value < lo:
-            self.say(f"player: {name} = {value:g} is below {lo:g} ({why_lo}); clamped to {lo:g}")
-            return lo
-        if value > hi:
-            self.say(f"player: {name} = {value:g} is above {hi:g} ({why_hi}); clamped to {hi:g}")
-            return hi
-        return value
+    def _clamped(self, name: str, value, current, lo, hi, why_lo: str, why_hi: str):
+        """``value`` clamped to [lo, hi], saying so when it had to be."""
+        if lo <= value <= hi:
+            return value
+        bound, why = (lo, why_lo) if value < lo else (hi, why_hi)
+        if bound == current:
+            self.say(f"player: {name} stays {bound:g} ({why})")
+        else:
+            side = "below" if value < lo else "above"
+            self.say(f"player: {name} = {value:g} is {side} {bound:g} ({why}); clamped to {bound:g}")
+        return bound
 
     def _set_rig(self, **changes) -> bool:
+        """renderer.set_rig, printing a refusal (lens, texture limits) instead of raising."""
         rig = self.renderer.rig
         if all(getattr(rig, k) == v for k, v in changes.items()):
-            self.say("player: " + ", ".join(f"{k} stays {v:g}" for k, v in changes.items()) + " (at its limit)")
             return False
         try:
             self.renderer.set_rig(**changes)
@@ -381,15 +384,16 @@ class Player:
 
     def step_zero_parallax(self, sign: int, coarse: bool = False) -> None:
         cam = self.renderer.scene.camera
+        current = self.renderer.rig.zero_parallax
         lo = cam.near + self.zero_parallax_step(False)
-        value = self.renderer.rig.zero_parallax + sign * self.zero_parallax_step(coarse)
-        value = self._clamped("d_h", value, lo, cam.far, f"it must stay beyond the near plane {cam.near:g}",
-                              f"the far plane {cam.far:g}")
+        value = self._clamped("d_h", current + sign * self.zero_parallax_step(coarse), current, lo, cam.far,
+                              f"it must stay beyond the near plane {cam.near:g}", f"the far plane {cam.far:g}")
         self._set_rig(zero_parallax=float(value))
 
     def step_angle(self, sign: int, coarse: bool = False) -> None:
-        value = self.renderer.rig.viewing_angle + sign * (ANGLE_COARSE if coarse else ANGLE_FINE)
-        value = self._clamped("viewing angle", value, 0.0, ANGLE_MAX, "no negative angles",
+        current = self.renderer.rig.viewing_angle
+        value = current + sign * (ANGLE_COARSE if coarse else ANGLE_FINE)
+        value = self._clamped("viewing angle", value, current, 0.0, ANGLE_MAX, "no negative angles",
                               "the rig allows less than 180 degrees")
         self._set_rig(viewing_angle=float(value))
 
@@ -399,14 +403,14 @@ class Player:
             value = rig.views * 2 if sign > 0 else rig.views // 2
         else:
             value = rig.views + sign
-        value = self._clamped("N", value, rig.refs, MAX_VIEWS, f"at least M = {rig.refs} views; lower M with ,",
-                              "the GL texture-array layer limit")
+        value = self._clamped("N", value, rig.views, rig.refs, MAX_VIEWS,
+                              f"at least M = {rig.refs} views; lower M with ,", "the GL texture-array layer limit")
         self._set_rig(views=int(value))
 
     def step_refs(self, sign: int) -> None:
         rig = self.renderer.rig
         hi = min(rig.views, MAX_REFS)
-        value = self._clamped("M", rig.refs + sign, 1, hi, "at least one reference",
+        value = self._clamped("M", rig.refs + sign, rig.refs, 1, hi, "at least one reference",
                               f"at most min(N = {rig.views}, {MAX_REFS})")
         self._set_rig(refs=int(value))
 
