@@ -17,7 +17,7 @@ import numpy as np
 import pyrr
 
 from .errors import HrtglError
-from .scene import Camera, Scene
+from .scene import MAX_COORDINATE, Camera, Scene
 
 MAX_VIEWS = 2048   # llvmpipe's (and common GPUs') GL_MAX_ARRAY_TEXTURE_LAYERS
 MAX_REFS = 64
@@ -126,6 +126,11 @@ def check_rig(rig: Rig, cam: Camera) -> None:
     w, h = rig.view_size
     if not (16 <= w <= 16384 and 16 <= h <= 16384):
         raise HrtglError(f"view size {w}x{h}: each side must be in 16..16384")
+    extent = (rig.views - 1) / 2.0 * rig.spacing
+    if not (math.isfinite(rig.spacing) and rig.spacing >= 0.0 and extent <= MAX_COORDINATE
+            and rig.zero_parallax <= MAX_COORDINATE):
+        raise HrtglError(f"spacing = {rig.spacing:g}, zero_parallax = {rig.zero_parallax:g}: cameras must stay "
+                         f"within {MAX_COORDINATE:g} of the centre camera (spacing >= 0)")
     layer_bytes = w * h * 4
     if rig.views * layer_bytes > MAX_TEXTURE_BYTES:
         most = MAX_TEXTURE_BYTES // layer_bytes
@@ -225,3 +230,49 @@ class CameraArray:
             order = np.lexsort((np.arange(len(refs)), dist))
             ranks[v, order] = np.arange(len(refs))
         return ranks
+
+
+def check_in_view(scene: Scene, meshes, cams: "CameraArray", frame: int = 0) -> None:
+    """Raise HrtglError when no object can appear in any of the N views at ``frame``.
+
+    Conservative: an object counts as outside a view only when all 8 corners of its
+    world-space bounding box lie outside one plane of that view's frustum (near, far,
+    left, right, top, bottom); objects that follow a turntable are replaced by the
+    box of the ball they sweep, so a scene that turns into view later is not refused.
+    Also refuses world coordinates beyond MAX_COORDINATE (float32 shading overflows).
+    """
+    boxes = []
+    for obj, mesh in zip(scene.objects, meshes):
+        pos = np.asarray(mesh.positions, dtype=np.float64)
+        lo, hi = pos.min(0), pos.max(0)
+        corners = np.array([[(lo, hi)[i >> k & 1][k] for k in range(3)] for i in range(8)])
+        m = scene.object_matrix(obj, frame)
+        world = corners @ m[:3, :3].T + m[:3, 3]
+        if scene.turntable is not None and obj.animated:
+            c = np.asarray(scene.turntable.center, dtype=np.float64)
+            r = np.linalg.norm(world - c, axis=1).max()
+            world = np.array([[c[k] + (-r, r)[i >> k & 1] for k in range(3)] for i in range(8)])
+        boxes.append(world)
+    pts = np.stack(boxes)                                           # (objects, 8, 3)
+    biggest = float(np.abs(pts).max()) if np.isfinite(pts).all() else math.inf
+    if biggest > MAX_COORDINATE:
+        raise HrtglError(f"{scene.path}: world coordinates of the objects reach {biggest:.3g}; at most "
+                         f"{MAX_COORDINATE:g} in magnitude are supported (check translate and scale)")
+    vp = np.stack([cams.view_projection(n) for n in range(cams.rig.views)])          # (N, 4, 4)
+    clip = np.einsum("nij,opj->nopi", vp, np.concatenate([pts, np.ones(pts.shape[:2] + (1,))], -1))
+    x, y, z, w = clip[..., 0], clip[..., 1], clip[..., 2], clip[..., 3]
+    # reversed-Z clip space: inside is -w <= x, y <= w and 0 <= z <= w
+    outside = ((x < -w).all(-1) | (x > w).all(-1) | (y < -w).all(-1) | (y > w).all(-1)
+               | (z < 0).all(-1) | (z > w).all(-1))                # (N, objects)
+    if not outside.all():
+        return
+    cam = scene.camera
+    depth = (pts - cams.position) @ cams.forward
+    if (depth < cam.near).all():
+        where = f"behind the camera (or nearer than near = {cam.near:g})"
+    elif (depth > cam.far).all():
+        where = f"beyond the far plane (far = {cam.far:g})"
+    else:
+        where = "outside the field of view"
+    raise HrtglError(f"{scene.path}: nothing to render: every object lies {where} in all {cams.rig.views} "
+                     f"views at frame {frame}; check [camera] position, target, fov_y, near and far")

@@ -1,7 +1,13 @@
 """Scene objects -> triangle arrays ready for the GPU (positions, normals, indices)."""
 from __future__ import annotations
 
+import os
+import signal
+import tempfile
+import time
+import warnings
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -9,7 +15,16 @@ from . import procedural
 from .errors import HrtglError
 from .scene import SceneObject
 
-MAX_MESH_BYTES = 1 << 30  # refuse mesh files over 1 GiB before parsing them
+# Limits on untrusted mesh files. A file is parsed in a forked child process with
+# an address-space limit (RLIMIT_AS) and a wall-clock timeout, so a malformed or
+# hostile file ends in a one-line error instead of exhausting memory or hanging.
+MAX_MESH_BYTES = 1 << 30           # refuse mesh files over 1 GiB before parsing them
+MAX_MESH_TRIANGLES = 50_000_000    # and meshes of more triangles after parsing
+MESH_MEMORY_BASE = 2 << 30         # parser memory: 2 GiB + 16 bytes per byte of file ...
+MESH_MEMORY_PER_BYTE = 16
+MESH_SECONDS_BASE = 60.0           # parser time: 60 s + 1 s per MiB of file
+MESH_SECONDS_PER_MIB = 1.0
+MAX_COORDINATE = 1e18              # |vertex coordinate| (float32 and matrix products stay finite)
 
 
 @dataclass(frozen=True)
@@ -73,26 +88,118 @@ def _split_sharp(mesh, angle_deg: float = 30.0):
     return np.asarray(smooth.vertices), np.asarray(smooth.faces), np.asarray(smooth.vertex_normals)
 
 
-def _load_file(obj: SceneObject):
+def _parse_child(path: str, out_dir: str, memory: int) -> None:
+    """In the forked child: limit the address space, parse with trimesh, save the arrays."""
+    import resource
+    try:
+        with open("/proc/self/statm") as f:   # the parent's mappings (GL, Python) count too
+            used = int(f.read().split()[0]) * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError):
+        used = 0
+    resource.setrlimit(resource.RLIMIT_AS, (used + memory, used + memory))
     import trimesh
+    mesh = trimesh.load(path, force="mesh", process=False)
+    faces = np.asarray(getattr(mesh, "faces", np.zeros((0, 3))), dtype=np.int64).reshape(-1, 3)
+    if len(faces) > MAX_MESH_TRIANGLES:
+        raise _TooMany(len(faces))
+    np.save(os.path.join(out_dir, "faces.npy"), faces)
+    np.save(os.path.join(out_dir, "vertices.npy"),
+            np.asarray(getattr(mesh, "vertices", np.zeros((0, 3))), dtype=np.float64).reshape(-1, 3))
+
+
+class _TooMany(Exception):
+    pass
+
+
+def _child_message(exc: BaseException, memory: int) -> str:
+    if isinstance(exc, MemoryError):
+        return f"parsing needs more than the {memory / 2**20:.0f} MiB memory limit"
+    if isinstance(exc, _TooMany):
+        return f"{exc.args[0]:,} triangles, at most {MAX_MESH_TRIANGLES:,} are supported"
+    text = str(exc).strip()
+    return "cannot read mesh: " + (text.splitlines()[0] if text else type(exc).__name__)
+
+
+def parse_mesh_file(path, memory: int | None = None, seconds: float | None = None):
+    """(vertices (V, 3) float64, faces (F, 3) int64) of a mesh file, parsed by trimesh in a
+    forked child bounded in memory (RLIMIT_AS) and time (killed after ``seconds``).
+    Raises HrtglError naming the file for anything that goes wrong."""
+    path = Path(path)
+    size = path.stat().st_size
+    memory = memory if memory is not None else MESH_MEMORY_BASE + MESH_MEMORY_PER_BYTE * size
+    seconds = seconds if seconds is not None else MESH_SECONDS_BASE + MESH_SECONDS_PER_MIB * size / 2**20
+    import trimesh  # noqa: F401  (imported once here, not in every child)
+    if not hasattr(os, "fork"):   # no fork (not POSIX): parse in this process, file-size limit only
+        try:
+            mesh = trimesh.load(str(path), force="mesh", process=False)
+        except Exception as exc:
+            raise HrtglError(f"{path}: {_child_message(exc, memory)}") from None
+        return (np.asarray(getattr(mesh, "vertices", np.zeros((0, 3))), np.float64).reshape(-1, 3),
+                np.asarray(getattr(mesh, "faces", np.zeros((0, 3))), np.int64).reshape(-1, 3))
+    with tempfile.TemporaryDirectory(prefix="hrtgl-mesh-") as tmp:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)   # fork() with threads (Python >= 3.12)
+            pid = os.fork()
+        if pid == 0:   # child: never returns
+            code = 0
+            try:
+                _parse_child(str(path), tmp, memory)
+            except BaseException as exc:  # everything, reported to the parent as one line
+                code = 3
+                try:
+                    with open(os.path.join(tmp, "error.txt"), "w") as f:
+                        f.write(_child_message(exc, memory))
+                except BaseException:
+                    pass
+            os._exit(code)
+        deadline = time.monotonic() + seconds
+        pause = 0.001
+        while True:
+            done, status = os.waitpid(pid, os.WNOHANG)
+            if done:
+                break
+            if time.monotonic() > deadline:
+                os.kill(pid, signal.SIGKILL)
+                os.waitpid(pid, 0)
+                raise HrtglError(f"{path}: parsing the mesh took longer than the {seconds:g} s limit "
+                                 "(malformed or too large?)")
+            time.sleep(pause)
+            pause = min(pause * 2, 0.05)
+        if os.WIFSIGNALED(status):
+            sig = os.WTERMSIG(status)
+            raise HrtglError(f"{path}: the mesh parser was killed by signal {sig} "
+                             f"({signal.Signals(sig).name}); the file is malformed or too large")
+        err = Path(tmp) / "error.txt"
+        if os.WEXITSTATUS(status) != 0:
+            text = err.read_text() if err.exists() else f"the mesh parser failed (exit status {os.WEXITSTATUS(status)})"
+            raise HrtglError(f"{path}: {text}")
+        return np.load(Path(tmp) / "vertices.npy"), np.load(Path(tmp) / "faces.npy")
+
+
+def _load_file(obj: SceneObject):
+    """(vertices, faces) of the object's mesh file, with the file checked before parsing."""
     path = obj.mesh
-    if not path.is_file():
+    if not path.exists():
         raise HrtglError(f"{path}: mesh file not found (object '{obj.name}')")
+    if not path.is_file():
+        raise HrtglError(f"{path}: mesh path is not a file (object '{obj.name}')")
     size = path.stat().st_size
     if size == 0:
         raise HrtglError(f"{path}: mesh file is empty (object '{obj.name}')")
     if size > MAX_MESH_BYTES:
-        raise HrtglError(f"{path}: mesh file is {size / 2**30:.1f} GiB, over the 1 GiB limit")
+        raise HrtglError(f"{path}: mesh file is {size / 2**30:.1f} GiB, over the "
+                         f"{MAX_MESH_BYTES / 2**30:g} GiB limit (object '{obj.name}')")
     try:
-        mesh = trimesh.load(str(path), force="mesh", process=False)
+        with open(path, "rb") as f:
+            f.read(1)
     except PermissionError:
         raise HrtglError(f"{path}: mesh file is not readable (permission denied)") from None
-    except Exception as exc:
-        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise HrtglError(f"{path}: cannot read mesh: {msg}") from None
-    if not hasattr(mesh, "faces") or len(getattr(mesh, "faces", [])) == 0:
+    except OSError as exc:
+        raise HrtglError(f"{path}: cannot read mesh file: {exc.strerror or exc}") from None
+    vertices, faces = parse_mesh_file(path)
+    if len(faces) == 0:
         raise HrtglError(f"{path}: mesh has no triangles (object '{obj.name}')")
-    return mesh
+    return vertices, faces
 
 
 def build_mesh(obj: SceneObject) -> MeshData:
@@ -102,14 +209,20 @@ def build_mesh(obj: SceneObject) -> MeshData:
     if obj.primitive in procedural.GENERATORS:
         vertices, faces, normals = procedural.GENERATORS[obj.primitive](**params)
     else:
-        mesh = _trimesh_primitive(obj.primitive, params) if obj.primitive else _load_file(obj)
-        vertices = np.asarray(mesh.vertices, dtype=np.float64)
-        faces = np.asarray(mesh.faces, dtype=np.int64)
+        if obj.primitive:
+            mesh = _trimesh_primitive(obj.primitive, params)
+            vertices = np.asarray(mesh.vertices, dtype=np.float64)
+            faces = np.asarray(mesh.faces, dtype=np.int64)
+            if obj.primitive in ("box", "cylinder", "cone"):
+                vertices, faces, normals = _split_sharp(mesh)
+        else:
+            vertices, faces = _load_file(obj)
         if not np.all(np.isfinite(vertices)):
             bad = int(np.count_nonzero(~np.isfinite(vertices).all(axis=1)))
             raise HrtglError(f"{obj.mesh or obj.name}: {bad} vertices are NaN or infinite (object '{obj.name}')")
-        if obj.primitive in ("box", "cylinder", "cone"):
-            vertices, faces, normals = _split_sharp(mesh)
+        if np.abs(vertices).max(initial=0.0) > MAX_COORDINATE:
+            raise HrtglError(f"{obj.mesh or obj.name}: vertex coordinates up to {np.abs(vertices).max():.3g}; "
+                             f"at most {MAX_COORDINATE:g} in magnitude are supported (object '{obj.name}')")
     vertices = np.asarray(vertices, dtype=np.float64)
     faces = np.asarray(faces, dtype=np.int64)
     if len(faces) == 0 or faces.min() < 0 or faces.max() >= len(vertices):

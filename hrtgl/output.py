@@ -1,6 +1,7 @@
 """Writing results: atomic files (temporary name, then rename), quilts, output folders."""
 from __future__ import annotations
 
+import hashlib
 import io
 import json
 import math
@@ -14,6 +15,10 @@ from PIL import Image
 from .errors import HrtglError
 
 
+_UMASK = os.umask(0o022)
+os.umask(_UMASK)
+
+
 def atomic_write_bytes(path: Path, data: bytes) -> None:
     """Write ``data`` to ``path`` so that readers see the old file or the whole new one."""
     path = Path(path)
@@ -23,8 +28,11 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
         raise HrtglError(f"{path.parent}: output folder does not exist") from None
     except PermissionError:
         raise HrtglError(f"{path.parent}: output folder is not writable (permission denied)") from None
+    except OSError as exc:
+        raise HrtglError(f"{path}: cannot write: {exc.strerror or exc}") from None
     try:
         with os.fdopen(fd, "wb") as f:
+            os.fchmod(f.fileno(), 0o666 & ~_UMASK)   # mkstemp makes 0600; outputs get the usual mode
             f.write(data)
             f.flush()
             os.fsync(f.fileno())
@@ -43,8 +51,61 @@ def png_bytes(image: np.ndarray) -> bytes:
     return buf.getvalue()
 
 
-def write_png(path: Path, image: np.ndarray) -> None:
-    atomic_write_bytes(path, png_bytes(image))
+def write_png(path: Path, image: np.ndarray) -> str:
+    """Write a PNG atomically; returns the SHA-256 (hex) of the bytes written."""
+    data = png_bytes(image)
+    atomic_write_bytes(path, data)
+    return hashlib.sha256(data).hexdigest()
+
+
+def file_sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def verify_png(path: Path, shape, sha256: str | None = None) -> str | None:
+    """None if ``path`` is a complete PNG of ``shape`` (H, W, C) whose bytes hash to
+    ``sha256`` (when given); otherwise why not, in a few words."""
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        return "missing"
+    except OSError as exc:
+        return f"unreadable ({exc.strerror or exc})"
+    if sha256 is not None and hashlib.sha256(data).hexdigest() != sha256:
+        return "contents differ from the SHA-256 recorded"
+    try:
+        with Image.open(io.BytesIO(data)) as im:
+            im.load()   # decodes every row: a truncated file fails here
+            got = (im.height, im.width, len(im.getbands()))
+    except Exception as exc:  # PIL raises many kinds for a broken file
+        return f"does not decode ({type(exc).__name__})"
+    if got != tuple(shape):
+        return f"is {got[1]}x{got[0]}x{got[2]}, expected {shape[1]}x{shape[0]}x{shape[2]}"
+    return None
+
+
+def remove_stale_temps(targets) -> int:
+    """Delete the temporary files that atomic writes of ``targets`` left unfinished (a killed run)."""
+    count = 0
+    for target in targets:
+        target = Path(target)
+        for tmp in target.parent.glob(f".{glob_escape(target.name)}.*.tmp"):
+            try:
+                tmp.unlink()
+                count += 1
+            except OSError:
+                pass
+    return count
+
+
+def glob_escape(name: str) -> str:
+    import glob
+    return glob.escape(name)
 
 
 def write_json(path: Path, data) -> None:
@@ -77,11 +138,11 @@ def prepare_out_dir(path: Path) -> Path:
     return path
 
 
-def refuse_overwrite(paths, force: bool) -> None:
+def refuse_overwrite(paths, force: bool, hint: str = "") -> None:
     existing = [p for p in paths if Path(p).exists()]
     if existing and not force:
         more = f" (and {len(existing) - 1} more)" if len(existing) > 1 else ""
-        raise HrtglError(f"{existing[0]} exists{more}; use --force to overwrite")
+        raise HrtglError(f"{existing[0]} exists{more}; use --force to overwrite" + (f", {hint}" if hint else ""))
 
 
 # ---------------------------------------------------------------- quilts

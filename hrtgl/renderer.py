@@ -14,7 +14,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from .cameras import CameraArray, Rig, check_rig, resolve_rig
+from .cameras import CameraArray, Rig, check_in_view, check_rig, resolve_rig
 from .context import create_context, renderer_string
 from .display import Display
 from .gl import release_framebuffer
@@ -61,6 +61,7 @@ class Renderer:
             self.geometry = SceneGeometry(self.ctx, scene)
             self.panel_map = PanelMap(self.ctx, display)
             self.set_rig(rig if rig is not None else resolve_rig(scene, display, **rig_overrides))
+            check_in_view(scene, self.geometry.meshes, self.cams)   # a clear error, not a blank panel
         except BaseException:
             self.close()
             raise

@@ -37,6 +37,12 @@ PRIMITIVES: dict[str, dict[str, tuple]] = {
 }
 
 MAX_LIGHTS = 8
+# Ranges that keep every product the shaders form finite in float32 (|world| <= 1e15,
+# so squared lengths stay below 3e38) and shininess representable in the G-buffer's float16.
+MAX_COORDINATE = 1e15
+MIN_FOV = 0.01           # degrees
+MIN_NEAR, MAX_FAR = 1e-6, 1e15
+MIN_SHININESS, MAX_SHININESS = 1e-3, 1e4
 MESH_SUFFIXES = (".obj", ".ply", ".stl", ".gltf", ".glb", ".off")
 
 
@@ -153,14 +159,20 @@ def euler_xyz(degrees) -> np.ndarray:
 
 def _camera(t: Table) -> Camera:
     cam = Camera(
-        position=t.vector("position", required=True),
-        target=t.vector("target", required=True),
+        position=t.vector("position", required=True, lo=-MAX_COORDINATE, hi=MAX_COORDINATE),
+        target=t.vector("target", required=True, lo=-MAX_COORDINATE, hi=MAX_COORDINATE),
         up=t.vector("up", default=(0.0, 1.0, 0.0)),
         fov_y=t.number("fov_y", 40.0, lo=0.0, hi=180.0, lo_open=True, hi_open=True),
         near=t.number("near", 0.1, lo=0.0, lo_open=True),
         far=t.number("far", 100.0, lo=0.0, lo_open=True),
     )
     t.finish()
+    if cam.fov_y < MIN_FOV:
+        t.fail("fov_y", f"must be at least {MIN_FOV:g} degrees")
+    if cam.near < MIN_NEAR:
+        t.fail("near", f"must be at least {MIN_NEAR:g}")
+    if cam.far > MAX_FAR:
+        t.fail("far", f"must be at most {MAX_FAR:g}")
     forward = np.subtract(cam.target, cam.position)
     if np.linalg.norm(forward) < 1e-12:
         t.fail("target", "must differ from position")
@@ -186,9 +198,9 @@ def _rig(t: Table | None, cam: Camera) -> RigSpec:
     rig = RigSpec(
         views=t.integer("views", lo=1, hi=2048),
         refs=t.integer("refs", lo=1, hi=64),
-        zero_parallax=t.number("zero_parallax", lo=0.0, lo_open=True),
+        zero_parallax=t.number("zero_parallax", lo=0.0, lo_open=True, hi=MAX_COORDINATE),
         viewing_angle=t.number("viewing_angle", lo=0.0, hi=180.0, hi_open=True),
-        spacing=t.number("spacing", lo=0.0),
+        spacing=t.number("spacing", lo=0.0, hi=MAX_COORDINATE),
         view_size=size,
     )
     t.finish()
@@ -202,7 +214,7 @@ def _rig(t: Table | None, cam: Camera) -> RigSpec:
 
 
 def _light(t: Table) -> Light:
-    light = Light(position=t.vector("position", required=True),
+    light = Light(position=t.vector("position", required=True, lo=-MAX_COORDINATE, hi=MAX_COORDINATE),
                   color=t.vector("color", default=(1.0, 1.0, 1.0), lo=0.0, hi=1e3),
                   ambient=t.number("ambient", 0.1, lo=0.0, hi=1.0))
     t.finish()
@@ -214,8 +226,11 @@ def _material(t: Table | None) -> Material:
         return Material()
     m = Material(diffuse=t.vector("diffuse", default=(0.8, 0.8, 0.8), lo=0.0, hi=1.0),
                  specular=t.vector("specular", default=(0.0, 0.0, 0.0), lo=0.0, hi=1.0),
-                 shininess=t.number("shininess", 0.0, lo=0.0, hi=1e5))
+                 shininess=t.number("shininess", 0.0, lo=0.0, hi=MAX_SHININESS))
     t.finish()
+    if 0.0 < m.shininess < MIN_SHININESS:
+        # the G-buffer's float16 would flush it to 0 (no specular term), while pow(x, tiny) ~ 1
+        t.fail("shininess", f"must be 0 (no specular term) or in [{MIN_SHININESS:g}, {MAX_SHININESS:g}]")
     return m
 
 
@@ -251,15 +266,15 @@ def _object(t: Table, index: int, base: Path) -> SceneObject:
         mesh = path
     scale = t.raw("scale", 1.0)
     if isinstance(scale, (int, float)) and not isinstance(scale, bool):
-        scale = t.number("scale", 1.0, lo=0.0, lo_open=True)
+        scale = t.number("scale", 1.0, lo=0.0, lo_open=True, hi=1e9)
         scale = (scale, scale, scale)
     else:
-        scale = t.vector("scale", default=(1.0, 1.0, 1.0), lo=1e-9)
+        scale = t.vector("scale", default=(1.0, 1.0, 1.0), lo=1e-9, hi=1e9)
     obj = SceneObject(
         name=t.string("name", default=f"object{index}"),
         primitive=primitive, params=params, mesh=mesh,
         material=_material(t.table("material")),
-        translate=t.vector("translate", default=(0.0, 0.0, 0.0)),
+        translate=t.vector("translate", default=(0.0, 0.0, 0.0), lo=-MAX_COORDINATE, hi=MAX_COORDINATE),
         rotate=t.vector("rotate", default=(0.0, 0.0, 0.0)),
         scale=scale,
         animated=t.boolean("animated", True),
@@ -290,7 +305,7 @@ def load_scene(path) -> Scene:
         frames = anim.integer("frames", 1, lo=1, hi=10**6)
         deg = anim.number("turntable_degrees_per_frame", 0.0, lo=-360.0, hi=360.0)
         axis = anim.vector("axis", default=(0.0, 1.0, 0.0))
-        center = anim.vector("center", default=(0.0, 0.0, 0.0))
+        center = anim.vector("center", default=(0.0, 0.0, 0.0), lo=-MAX_COORDINATE, hi=MAX_COORDINATE)
         anim.finish()
         if np.linalg.norm(axis) < 1e-12:
             anim.fail("axis", "must not be the zero vector")

@@ -1,11 +1,15 @@
 """``hrtgl render``: panel images (and optionally quilts of the views) for K frames."""
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
 
 from .. import __version__
-from ..output import make_quilt, prepare_out_dir, quilt_grid, quilt_name, refuse_overwrite, write_json, write_png
+from ..cameras import resolve_rig
+from ..errors import HrtglError
+from ..output import (file_sha256, make_quilt, prepare_out_dir, quilt_grid, quilt_name, refuse_overwrite,
+                      remove_stale_temps, verify_png, write_json, write_png)
 from ..renderer import Renderer
 from .common import add_scene_args, cpu_count, frame_range, git_commit, load_inputs, positive_int, rig_overrides
 
@@ -21,7 +25,10 @@ def add_parser(sub):
     p.add_argument("--out", metavar="DIR", help="output folder (default out/<scene name>)")
     p.add_argument("--save-views", "--quilt", dest="save_views", action="store_true",
                    help="also write the views as one quilt PNG per frame (Looking Glass layout)")
-    p.add_argument("--force", action="store_true", help="overwrite existing outputs")
+    p.add_argument("--force", action="store_true", help="overwrite existing outputs (start the batch over)")
+    p.add_argument("--resume", action="store_true",
+                   help="continue an interrupted batch in --out: keep the frames its render.json records "
+                        "once they verify (decode, size, SHA-256), render the others")
     return p
 
 
@@ -31,43 +38,139 @@ def output_names(scene_name: str, frame: int, frames: int, n: int, size) -> tupl
     return f"panel_{frame:04d}.png", quilt_name(stem, cols, rows, *size, views=n)
 
 
+def batch_params(args, scene, display, rig) -> dict:
+    """What a resumed batch must share with the batch it continues (JSON-normalized)."""
+    meshes = {str(o.mesh): file_sha256(o.mesh) for o in scene.objects if o.mesh is not None and o.mesh.is_file()}
+    source = Path(display.source) if display.source else None
+    params = {
+        "scene": str(Path(scene.path).resolve()), "scene_sha256": file_sha256(scene.path), "mesh_sha256": meshes,
+        "display": display.name,
+        "display_sha256": file_sha256(source) if source is not None and source.is_file() else None,
+        "method": args.method, "fill": args.fill, "save_views": bool(args.save_views),
+        "rig": {"views": rig.views, "refs": rig.refs, "zero_parallax": rig.zero_parallax,
+                "viewing_angle": rig.viewing_angle, "spacing": rig.spacing, "view_size": list(rig.view_size)},
+    }
+    return json.loads(json.dumps(params))
+
+
+def verified_frames(out: Path, params: dict, names: dict, panel_shape, quilt_shape) -> tuple[dict, list, bool]:
+    """Frames of the batch recorded in out/render.json whose files still verify.
+
+    Returns (kept {frame: entry}, failed [(frame, why)], found a render.json). Raises
+    HrtglError when the batch there was made with other parameters."""
+    path = out / "render.json"
+    if not path.exists():
+        return {}, [], False
+    try:
+        old = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise HrtglError(f"{path}: cannot resume: not a readable render.json ({exc}); "
+                         "use --force to start the batch over") from None
+    old_params = old.get("params") if isinstance(old, dict) else None
+    if not isinstance(old_params, dict):
+        raise HrtglError(f"{path}: cannot resume: it records no batch parameters (written by an older hrtgl?); "
+                         "use --force to start the batch over")
+    for key, value in params.items():
+        there = old_params.get(key)
+        if there != value:
+            if isinstance(value, dict) and isinstance(there, dict):   # name the sub-key that differs
+                sub = next(k for k in sorted(set(value) | set(there)) if value.get(k) != there.get(k))
+                key, there, value = f"{key}.{sub}", there.get(sub), value.get(sub)
+            raise HrtglError(f"{path}: cannot resume: that batch has {key} = {there!r}, this run {value!r}; "
+                             "use --force to start over, or another --out")
+    kept, failed = {}, []
+    for entry in old.get("frames", []):
+        frame = entry.get("frame") if isinstance(entry, dict) else None
+        if not isinstance(frame, int) or frame not in names:
+            continue
+        panel_name, quilt_file = names[frame]
+        if entry.get("panel") != panel_name:
+            failed.append((frame, f"recorded as {entry.get('panel')!r}"))
+            continue
+        why = verify_png(out / panel_name, panel_shape, entry.get("panel_sha256"))
+        if why is None and params["save_views"]:
+            why = (verify_png(out / quilt_file, quilt_shape, entry.get("quilt_sha256"))
+                   if entry.get("quilt") == quilt_file else f"quilt recorded as {entry.get('quilt')!r}")
+        if why is None:
+            kept[frame] = entry
+        else:
+            failed.append((frame, why))
+    return kept, failed, True
+
+
 def run(args) -> int:
     from tqdm import tqdm
     scene, display = load_inputs(args)
     frames = frame_range(args.frames, scene)
+    if args.resume and args.force:
+        raise HrtglError("--resume and --force: give one (--resume continues a batch, --force starts it over)")
     out = Path(args.out) if args.out else Path("out") / scene.name
-    with Renderer(scene, display, method=args.method, fill=args.fill, **rig_overrides(args)) as r:
-        rig = r.rig
-        names = [output_names(scene.name, f, len(frames), rig.views, rig.view_size) for f in frames]
-        targets = [out / "render.json"] + [out / p for p, _ in names]
-        if args.save_views:
-            targets += [out / q for _, q in names]
-        out = prepare_out_dir(out)
-        refuse_overwrite(targets, args.force)
-        record = {
-            "hrtgl": __version__, "commit": git_commit(), "command": sys.argv,
-            "scene": str(scene.path), "display": display.name, "method": args.method, "fill": args.fill,
-            "rig": {"views": rig.views, "refs": rig.refs, "ref_views": list(rig.ref_views),
-                    "zero_parallax": rig.zero_parallax, "viewing_angle": rig.viewing_angle,
-                    "spacing": rig.spacing, "view_size": list(rig.view_size)},
-            "panel_size": list(display.size), "renderer": r.renderer_string, "cpu_count": cpu_count(),
-            "frames": [],
-        }
-        bar = tqdm(frames, desc="render", unit="frame", disable=len(frames) == 1, file=sys.stderr)
-        for frame, (panel_name, quilt_file) in zip(bar, names):
+    # everything that can be refused is checked before a GL context exists
+    rig = resolve_rig(scene, display, **rig_overrides(args))
+    display.check_views(rig.views)
+    names = {f: output_names(scene.name, f, len(frames), rig.views, rig.view_size) for f in frames}
+    targets = [out / "render.json"] + [out / p for p, _ in names.values()]
+    if args.save_views:
+        targets += [out / q for _, q in names.values()]
+    out = prepare_out_dir(out)
+    params = batch_params(args, scene, display, rig)
+    kept, failed, found = {}, [], False
+    if args.resume:
+        kept, failed, found = verified_frames(out, params, names, (display.height, display.width, 3),
+                                              _quilt_shape(rig))
+    if not found:
+        refuse_overwrite(targets, args.force, hint="or --resume to continue the batch it belongs to"
+                         if not args.resume else "")
+    if args.resume:
+        removed = remove_stale_temps([out / t.name for t in targets])
+        why = "; ".join(f"frame {f}: {w}" for f, w in failed[:3]) + (" ..." if len(failed) > 3 else "")
+        print(f"resume {out}: {len(kept)} of {len(frames)} frames verified"
+              + (f", {len(failed)} failed verification and are rendered again ({why})" if failed else "")
+              + (f", {removed} unfinished temporary files removed" if removed else ""), file=sys.stderr)
+    record = {
+        "hrtgl": __version__, "commit": git_commit(), "command": sys.argv,
+        "scene": str(scene.path), "display": display.name, "method": args.method, "fill": args.fill,
+        "rig": {"views": rig.views, "refs": rig.refs, "ref_views": list(rig.ref_views),
+                "zero_parallax": rig.zero_parallax, "viewing_angle": rig.viewing_angle,
+                "spacing": rig.spacing, "view_size": list(rig.view_size)},
+        "panel_size": list(display.size), "renderer": None, "cpu_count": cpu_count(),
+        "params": params, "frames": [],
+    }
+    done = dict(kept)
+    todo = [f for f in frames if f not in done]
+    if not todo:
+        print(out / names[frames[-1]][0])
+        print(f"all {len(frames)} frames verified; nothing to render")
+        return 0
+    with Renderer(scene, display, rig, method=args.method, fill=args.fill) as r:
+        record["renderer"] = r.renderer_string
+        bar = tqdm(todo, desc="render", unit="frame", disable=len(todo) == 1, file=sys.stderr)
+        for frame in bar:
+            panel_name, quilt_file = names[frame]
             panel = r.panel(frame)
             timings = r.timings
-            write_png(out / panel_name, panel)
-            entry = {"frame": frame, "panel": panel_name, "timings_ms": timings}
-            if args.save_views:
-                write_png(out / quilt_file, make_quilt(r.views(frame)))
-                entry["quilt"] = quilt_file
-            record["frames"].append(entry)
-            write_json(out / "render.json", record)
-        last = record["frames"][-1]
+            try:
+                entry = {"frame": frame, "panel": panel_name, "panel_sha256": write_png(out / panel_name, panel),
+                         "timings_ms": timings}
+                if args.save_views:
+                    entry["quilt"] = quilt_file
+                    entry["quilt_sha256"] = write_png(out / quilt_file, make_quilt(r.views(frame)))
+                done[frame] = entry
+                record["frames"] = [done[f] for f in sorted(done)]
+                write_json(out / "render.json", record)
+            except HrtglError as exc:
+                complete = len(done) - (frame in done)
+                raise HrtglError(f"{exc}; frame {frame} is not complete, the {complete} complete frames are kept "
+                                 f"in {out} (rerun with --resume to finish)") from None
+        last = done[todo[-1]]
         print(out / last["panel"])
         stages = ", ".join(f"{k} {v:.1f}" for k, v in last["timings_ms"].items() if k != "readback")
         print(f"{r.renderer_string}; {args.method}, {rig.views} views of {rig.view_size[0]}x{rig.view_size[1]}, "
               f"{rig.refs} refs, panel {display.width}x{display.height}")
         print(f"ms per stage: {stages}")
     return 0
+
+
+def _quilt_shape(rig) -> tuple[int, int, int]:
+    cols, rows = quilt_grid(rig.views, *rig.view_size)
+    return (rows * rig.view_size[1], cols * rig.view_size[0], 3)
