@@ -19,7 +19,6 @@
 uniform usampler2DArray dense_keys;
 uniform usampler2DArray dense_links;
 uniform sampler2DArray ref_depth;
-layout(std430, binding = REF_OF_RANK_BUFFER) readonly buffer RefOfRank { uint ref_of_rank[]; };  // [view * N_REFS + rank]
 uniform ivec2 view_size;
 uniform int ref_view[N_REFS];      // camera index of each reference
 uniform float px_per_unit;         // W / w_zpp
@@ -32,10 +31,6 @@ struct DenseLookup {
     float z;          // view depth of the mix
 };
 
-int key_ref(uint key, int view) {
-    return int(ref_of_rank[view * N_REFS + int(key_rank(key))]);
-}
-
 float ref_z(ivec3 at) {
     float d = texelFetch(ref_depth, at, 0).r;
     return d > 0.0 ? linear_depth(d, near_plane, far_plane) : far_plane;
@@ -46,7 +41,7 @@ DenseLookup dense_lookup(int view, ivec2 px) {
     uint key = texelFetch(dense_keys, ivec3(px, view), 0).r;
     uint link = texelFetch(dense_links, ivec3(px, view), 0).r;
     q.bg = key_depth(key) == DEPTH_MAX;
-    q.a = ivec3(min(int(key_x(key)), view_size.x - 1), px.y, key_ref(key, view));
+    q.a = ivec3(min(int(key_x(key)), view_size.x - 1), px.y, key_ref(key));
     float za = ref_z(q.a);
     // sub-pixel position of this pixel's centre in reference A's row
     float shift = (view_offset(view) - view_offset(ref_view[q.a.z])) * (1.0 - zero_parallax / za) * px_per_unit;
@@ -54,9 +49,10 @@ DenseLookup dense_lookup(int view, ivec2 px) {
     bool hole = link != 0u;
     uint key_b = texelFetch(dense_keys, ivec3(px.x + (int(link) >> 16), px.y, view), 0).r;
     int xb = hole ? int(key_x(key_b)) : q.a.x + (delta >= 0.0 ? 1 : -1);
-    q.b = ivec3(clamp(xb, 0, view_size.x - 1), px.y, hole ? key_ref(key_b, view) : q.a.z);
-    float zb = ref_z(q.b);
-    bool b_drawn = texelFetch(ref_depth, q.b, 0).r > 0.0;
+    q.b = ivec3(clamp(xb, 0, view_size.x - 1), px.y, hole ? key_ref(key_b) : q.a.z);
+    float db = texelFetch(ref_depth, q.b, 0).r;
+    bool b_drawn = db > 0.0;
+    float zb = b_drawn ? linear_depth(db, near_plane, far_plane) : far_plane;
     bool same = b_drawn && !q.bg && abs(za - zb) <= RESAMPLE_SAME_SURFACE * za && xb == q.b.x;
     q.t = hole ? float(link & 0xFFFFu) / 65535.0 : (same ? min(abs(delta), 1.0) : 0.0);
     q.z = mix(za, zb, q.t);

@@ -10,8 +10,11 @@
 //   between two pixels of one surface it interpolates as above.
 // One invocation per (row, view), one pass over the row; 8 bytes per dense pixel:
 // the key (r32ui) and the link (r32ui: signed offset to the partner << 16 | weight).
-// On entry the link image holds the other references' keys (reproject.comp); a pixel
-// the nearest reference left empty takes its key from there.
+// On entry the link image holds the other references' ranked keys (reproject.comp). A
+// pixel takes the nearest of them where the target's nearest reference left it empty,
+// or where that reference saw only a surface farther than theirs and nothing as near
+// within 2 pixels (an occluder outside its frame; not a silhouette that the references
+// place a little apart, nor a surface seen at a grazing angle).
 layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 
 #include "common_keys.glsl"
@@ -19,6 +22,12 @@ layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 layout(r32ui, binding = KEY_IMAGE) uniform coherent uimage2DArray dense_keys;
 layout(r32ui, binding = LINK_IMAGE) uniform coherent uimage2DArray dense_links;
 layout(std430, binding = STATS_BUFFER) buffer Stats { uint holes; uint unfilled; };
+layout(std430, binding = REF_OF_RANK_BUFFER) readonly buffer RefOfRank { uint ref_of_rank[]; };  // [view * N_REFS + rank]
+
+// Does the nearest reference show something at most as far as depth bin dbin here?
+bool as_near(uint key, uint dbin) {
+    return key != EMPTY_KEY && int(key_depth(key)) <= int(dbin) + SAME_SURFACE_BINS;
+}
 
 uint make_link(int offset, float t) {
     return (uint(offset) << 16) | uint(clamp(round(t * 65535.0), 1.0, 65534.0));
@@ -67,13 +76,32 @@ void main() {
     int v = row / VIEW_H;
     int left = -1;
     uint holes_here = 0u;
+    // the nearest reference's keys at x - 2 .. x + 2, as reproject.comp left them
+    uint before2 = EMPTY_KEY, before1 = EMPTY_KEY;
+    uint here = imageLoad(dense_keys, ivec3(0, y, v)).r;
+    uint after1 = VIEW_W > 1 ? imageLoad(dense_keys, ivec3(1, y, v)).r : EMPTY_KEY;
     for (int x = 0; x < VIEW_W; ++x) {
-        uint key = imageLoad(dense_keys, ivec3(x, y, v)).r;
-        if (key == EMPTY_KEY) {
-            // read before this pixel's link is written: runs are written only behind x
-            key = imageLoad(dense_links, ivec3(x, y, v)).r;
-            if (key != EMPTY_KEY) imageStore(dense_keys, ivec3(x, y, v), uvec4(key));
+        uint after2 = x + 2 < VIEW_W ? imageLoad(dense_keys, ivec3(x + 2, y, v)).r : EMPTY_KEY;
+        // read before this pixel's link is written: runs are written only behind x
+        uint ranked = imageLoad(dense_links, ivec3(x, y, v)).r;
+        uint other = EMPTY_KEY;
+        if (ranked != EMPTY_KEY) {
+            uint ref = ref_of_rank[v * N_REFS + int(ranked_rank(ranked))];
+            other = make_key(ranked_depth(ranked), ref, key_x(ranked));
         }
+        uint key = here;
+        if (here == EMPTY_KEY) {
+            key = other;
+        } else if (other != EMPTY_KEY && !as_near(here, key_depth(other))) {
+            uint d = key_depth(other);
+            bool seen = as_near(before2, d) || as_near(before1, d) || as_near(after1, d) || as_near(after2, d);
+            key = seen ? here : other;
+        }
+        if (key != here) imageStore(dense_keys, ivec3(x, y, v), uvec4(key));
+        before2 = before1;
+        before1 = here;
+        here = after1;
+        after1 = after2;
         if (key != EMPTY_KEY) {
             if (x - left > 1) fill_run(y, v, left + 1, x, left, x);
             imageStore(dense_links, ivec3(x, y, v), uvec4(0u));

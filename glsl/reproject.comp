@@ -2,11 +2,13 @@
 // Stage 2a: forward-warp every reference pixel into every target view along its row
 // (method notes: shift = dx * (1 - d_h / z) * W / w_zpp pixels), resolving overlaps
 // with imageAtomicMin on the packed depth key. One invocation per reference pixel.
-// The target view's nearest reference (rank 0) resolves into dense_keys, the others
-// into dense_links (free until holefill.comp turns it into links): holefill takes a
-// pixel from the others only where the nearest left it empty. Resolving all of them
-// in one depth test would let every reference's slightly different silhouette win,
-// dilating every foreground edge by the union of their errors.
+// The target view's nearest reference (rank 0) resolves into dense_keys. The next
+// WARP_REFS - 1 by distance resolve into dense_links (free until holefill.comp turns it
+// into links) with their rank above the depth in the key, so the nearer reference wins
+// there; holefill.comp uses them where the nearest left a pixel empty, or saw only a
+// farther surface with nothing like the nearer one beside it (an occluder outside its
+// frame). Resolving every reference in one depth test instead would let each one's
+// slightly different silhouette win, dilating foreground edges by the union of errors.
 layout(local_size_x = WG_X, local_size_y = WG_Y, local_size_z = 1) in;
 
 #include "common_gbuffer.glsl"
@@ -37,11 +39,11 @@ void main() {
         if (!(x >= 0.0 && x < float(view_size.x))) continue;   // also rejects NaN
         int tx = int(x);
         uint rank = rank_of_ref[v * N_REFS + g.z];
-        uint key = make_key(dbin, rank, uint(g.x));
+        if (rank >= uint(WARP_REFS)) continue;
         if (rank == 0u) {
-            imageAtomicMin(dense_keys, ivec3(tx, g.y, v), key);
+            imageAtomicMin(dense_keys, ivec3(tx, g.y, v), make_key(dbin, uint(g.z), uint(g.x)));
         } else {
-            imageAtomicMin(dense_others, ivec3(tx, g.y, v), key);
+            imageAtomicMin(dense_others, ivec3(tx, g.y, v), make_ranked_key(rank, dbin, uint(g.x)));
         }
     }
 }

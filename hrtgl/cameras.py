@@ -219,9 +219,8 @@ class CameraArray:
     def reference_ranks(self) -> np.ndarray:
         """(N, M) uint32: for target view v, the rank of reference r by distance (ties: lower index).
 
-        The rank goes into the packed depth key, so when two references see a
-        surface at the same quantized depth the nearer reference wins, whatever
-        the order in which threads run.
+        Rank 0 (the nearest reference) resolves first in the dense stage; the
+        others fill only what it left empty (and a rank cut-off can skip the farthest).
         """
         refs = np.asarray(self.rig.ref_views)
         ranks = np.zeros((self.rig.views, len(refs)), dtype=np.uint32)

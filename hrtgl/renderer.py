@@ -36,16 +36,19 @@ class Renderer:
     ``ctx``: an existing moderngl context (e.g. a window's); by default a headless
     EGL context is created (and released by close()). ``rig_overrides``: views,
     refs, zero_parallax, viewing_angle, spacing, view_size (see resolve_rig).
+    ``warp_refs``: how many references, nearest first, each dense view warps
+    (default: all of them).
     """
 
     def __init__(self, scene: Scene, display: Display, rig: Rig | None = None, *, method: str = "hrt",
-                 fill: str = "linear", ctx=None, **rig_overrides):
+                 fill: str = "linear", ctx=None, warp_refs: int | None = None, **rig_overrides):
         self._check_method(method)
         self._check_fill(fill)
         self.scene = scene
         self.display = display
         self.method = method
         self.fill = fill
+        self.warp_refs = warp_refs
         self._own_ctx = ctx is None
         self.ctx = ctx if ctx is not None else create_context()
         self.programs = ProgramCache(self.ctx)

@@ -18,13 +18,13 @@ from hrtgl.stages.common import StageTimer
 
 def test_key_roundtrip_and_order():
     lay = key_layout(1024, 4, 0.1, 100.0)
-    assert (lay.x_bits, lay.rank_bits, lay.depth_bits) == (11, 2, 19)
+    assert (lay.x_bits, lay.ref_bits, lay.depth_bits) == (11, 2, 19)
     rng = np.random.default_rng(0)
     d, r, x = rng.integers(0, lay.depth_max, 1000), rng.integers(0, 4, 1000), rng.integers(0, 1024, 1000)
     key = lay.pack(d, r, x)
     assert all(np.array_equal(a, b) for a, b in zip(lay.unpack(key), (d, r, x)))
     assert np.all(key != EMPTY_KEY)
-    # depth dominates the order, then rank, then x
+    # depth dominates the order, then the reference, then x
     assert lay.pack(5, 3, 1023) < lay.pack(6, 0, 0) and lay.pack(5, 0, 1023) < lay.pack(5, 1, 0)
 
 
@@ -50,8 +50,13 @@ def test_too_many_bits_is_an_error():
 
 def numpy_dense(z, cams, lay, fill):
     """Reference model of stage 2 from the method notes: forward warp by
-    dx * (1 - d_h / z) * W / w_zpp, nearest surface wins; the target's nearest
-    reference first, others only where it left nothing; then row fill."""
+    dx * (1 - d_h / z) * W / w_zpp, nearest surface wins (ties: lower reference,
+    then lower column); the target's nearest reference first; the others, nearest
+    reference first, where it left nothing or saw only something farther with
+    nothing as near within 2 pixels; then the row fill."""
+    from hrtgl.stages.dense import same_surface_bins
+    from hrtgl.stages.common import SAME_SURFACE
+    tol = same_surface_bins(lay, cams.camera.near, cams.camera.far, SAME_SURFACE)
     rig = cams.rig
     m, h, w = z.shape
     n = rig.views
@@ -59,7 +64,8 @@ def numpy_dense(z, cams, lay, fill):
     ranks = cams.reference_ranks()
     near, far = cams.camera.near, cams.camera.far
     primary = np.full((n, h, w), EMPTY_KEY, np.uint64)
-    others = np.full((n, h, w), EMPTY_KEY, np.uint64)
+    others = np.full((n, h, w), EMPTY_KEY, np.uint64)   # (rank, key) order: nearest reference first
+    other_rank = np.full((n, h, w), 1 << 30, np.int64)
     px_per_unit = np.float32(w / cams.zpp_width)
     for r in range(m):
         bg = ~np.isfinite(z[r])
@@ -69,12 +75,28 @@ def numpy_dense(z, cams, lay, fill):
         for v in range(n):
             dx = np.float32(cams.offsets[v]) - np.float32(cams.offsets[refs[r]])
             tx = np.floor(np.arange(w, dtype=np.float32)[None, :] + np.float32(0.5) + dx * factor).astype(np.int64)
-            key = lay.pack(dbin, ranks[v, r], np.broadcast_to(np.arange(w), (h, w))).astype(np.uint64)
-            target = primary if ranks[v, r] == 0 else others
+            key = lay.pack(dbin, r, np.broadcast_to(np.arange(w), (h, w))).astype(np.uint64)
             ok = (tx >= 0) & (tx < w)
             yy = np.broadcast_to(np.arange(h)[:, None], (h, w))
-            np.minimum.at(target[v], (yy[ok], tx[ok]), key[ok])
-    keys = np.where(primary != EMPTY_KEY, primary, others)
+            if ranks[v, r] == 0:
+                np.minimum.at(primary[v], (yy[ok], tx[ok]), key[ok])
+                continue
+            for y_, x_, k_ in zip(yy[ok], tx[ok], key[ok]):
+                if (ranks[v, r], k_) < (other_rank[v, y_, x_], others[v, y_, x_]):
+                    other_rank[v, y_, x_], others[v, y_, x_] = ranks[v, r], k_
+    depth_of = lambda k: lay.unpack(k)[0].astype(np.int64)
+    keys = primary.copy()
+    for v in range(n):
+        for y in range(h):
+            for x in range(w):
+                p, o = primary[v, y, x], others[v, y, x]
+                if o == EMPTY_KEY:
+                    continue
+                near = lambda k: k != EMPTY_KEY and depth_of(k) <= depth_of(o) + tol
+                window = [primary[v, y, i] for i in (x - 2, x - 1, x + 1, x + 2) if 0 <= i < w]
+                if p == EMPTY_KEY or (not near(p) and not any(near(k) for k in window)):
+                    keys[v, y, x] = o
+    numpy_dense.overridden = int(np.count_nonzero((primary != EMPTY_KEY) & (keys != primary)))
     links = np.zeros((n, h, w), np.uint64)
     out = keys.copy()
     for v in range(n):
@@ -145,6 +167,7 @@ def test_dense_stage_matches_numpy_model(ctx, fill):
     assert np.array_equal(keys, ref_keys)
     assert np.array_equal(links, ref_links)
     assert stats["unfilled"] == 0 and stats["holes"] > 0
+    assert numpy_dense.overridden > 0      # the input exercises the other references' override
     # the known winner: where the near band lands, it hides the far plane
     depth, _, _ = lay.unpack(keys[:, 1])
     assert np.any(depth == lay.depth_bin(3.0, cam.near, cam.far))
@@ -171,8 +194,8 @@ def test_reference_views_exact(knot_small):
     lay, rig, keys = knot_small["layout"], knot_small["rig"], knot_small["keys"]
     h, w = keys.shape[1:]
     for i, v in enumerate(rig.ref_views):
-        depth, rank, x = lay.unpack(keys[v])
-        assert np.all(rank == 0)                              # its own reference is nearest
+        depth, ref, x = lay.unpack(keys[v])
+        assert np.all(ref == i)                               # its own reference, every pixel
         assert np.array_equal(x, np.broadcast_to(np.arange(w), (h, w)))
     p = psnr_per_view(knot_small["hrt"], knot_small["truth"])
     assert np.all(p[list(rig.ref_views)] > 50.0)              # only 8-bit material quantization differs

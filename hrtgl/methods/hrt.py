@@ -22,8 +22,8 @@ class HRT(Method):
     def dense(self) -> DenseViews:
         r = self.r
         rig = r.rig
-        return r.stage("dense", (rig.views, rig.refs, rig.view_size, r.fill),
-                       lambda: DenseViews(r.ctx, r.programs, r.cams, r.layout, r.fill))
+        return r.stage("dense", (rig.views, rig.refs, rig.view_size, r.fill, r.warp_refs),
+                       lambda: DenseViews(r.ctx, r.programs, r.cams, r.layout, r.fill, r.warp_refs))
 
     def shading(self) -> DeferredShading:
         r = self.r

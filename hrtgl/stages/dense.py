@@ -26,9 +26,9 @@ MAX_DEPTH_BITS = 20    # float32 log() resolves ~1e-7 of the log range: finer bi
 
 @dataclass(frozen=True)
 class KeyLayout:
-    """Bit widths of the packed 32-bit key (depth bin | reference rank | source column)."""
+    """Bit widths of the packed 32-bit key (depth bin | reference index | source column)."""
     x_bits: int
-    rank_bits: int
+    ref_bits: int
     depth_bits: int
 
     @property
@@ -36,16 +36,16 @@ class KeyLayout:
         return (1 << self.depth_bits) - 1
 
     def defines(self) -> dict:
-        return {"X_BITS": self.x_bits, "RANK_BITS": self.rank_bits, "DEPTH_BITS": self.depth_bits}
+        return {"X_BITS": self.x_bits, "REF_BITS": self.ref_bits, "DEPTH_BITS": self.depth_bits}
 
-    def pack(self, depth_bin, rank, x):
-        return (np.asarray(depth_bin, np.uint64) << (self.rank_bits + self.x_bits)
-                | np.asarray(rank, np.uint64) << self.x_bits | np.asarray(x, np.uint64)).astype(np.uint32)
+    def pack(self, depth_bin, ref, x):
+        return (np.asarray(depth_bin, np.uint64) << (self.ref_bits + self.x_bits)
+                | np.asarray(ref, np.uint64) << self.x_bits | np.asarray(x, np.uint64)).astype(np.uint32)
 
     def unpack(self, key):
         key = np.asarray(key, dtype=np.uint64)
-        return (key >> (self.rank_bits + self.x_bits),
-                (key >> self.x_bits) & ((1 << self.rank_bits) - 1),
+        return (key >> (self.ref_bits + self.x_bits),
+                (key >> self.x_bits) & ((1 << self.ref_bits) - 1),
                 key & ((1 << self.x_bits) - 1))
 
     def depth_bin(self, z, near: float, far: float):
@@ -63,15 +63,15 @@ def required_depth_bits(near: float, far: float) -> int:
 
 def key_layout(width: int, refs: int, near: float, far: float) -> KeyLayout:
     x_bits = width.bit_length()          # x <= width - 1 < 2**x_bits - 1: a key is never EMPTY_KEY
-    rank_bits = (refs - 1).bit_length()
-    depth_bits = min(32 - x_bits - rank_bits, MAX_DEPTH_BITS)
+    ref_bits = (refs - 1).bit_length()
+    depth_bits = min(32 - x_bits - ref_bits, MAX_DEPTH_BITS)
     need = required_depth_bits(near, far)
     if depth_bits < need:
         raise HrtglError(
             f"view width {width} and {refs} references leave {depth_bits} depth bits in the 32-bit key; "
             f"near {near:g} / far {far:g} need {need}: use fewer references, a narrower view or a "
             "smaller far/near ratio")
-    return KeyLayout(x_bits, rank_bits, depth_bits)
+    return KeyLayout(x_bits, ref_bits, depth_bits)
 
 
 def same_surface_bins(layout: KeyLayout, near: float, far: float, rel: float) -> int:
@@ -80,7 +80,9 @@ def same_surface_bins(layout: KeyLayout, near: float, far: float, rel: float) ->
 
 
 class DenseViews:
-    def __init__(self, ctx, programs, cams, layout: KeyLayout, fill: str):
+    def __init__(self, ctx, programs, cams, layout: KeyLayout, fill: str, warp_refs: int | None = None):
+        """``warp_refs``: how many references (nearest first) each target view warps;
+        default all of them."""
         self.ctx = ctx
         self.programs = programs
         rig = cams.rig
@@ -90,7 +92,8 @@ class DenseViews:
         self.layout = layout
         w, h = self.size
         cam = cams.camera
-        extra = dict(N_REFS=self.refs, N_VIEWS=self.views, VIEW_W=w, VIEW_H=h, FILL_MODE=FILL_MODES[fill],
+        self.warp_refs = min(self.refs, warp_refs or self.refs)
+        extra = dict(N_REFS=self.refs, WARP_REFS=self.warp_refs, N_VIEWS=self.views, VIEW_W=w, VIEW_H=h, FILL_MODE=FILL_MODES[fill],
                      SAME_SURFACE_BINS=same_surface_bins(layout, cam.near, cam.far, SAME_SURFACE),
                      WG_X=REPROJECT_WG[0], WG_Y=REPROJECT_WG[1], **layout.defines())
         self.reproject = programs.compute("reproject.comp", defines(**extra))
@@ -100,9 +103,8 @@ class DenseViews:
         for tex in (self.keys, self.links):
             tex.filter = (0x2600, 0x2600)
         ranks = cams.reference_ranks()
-        ref_of_rank = np.argsort(ranks, axis=1).astype(np.uint32)
         self.rank_buffer = ctx.buffer(ranks.astype(np.uint32).tobytes())
-        self.ref_of_rank_buffer = ctx.buffer(ref_of_rank.tobytes())
+        self.ref_of_rank_buffer = ctx.buffer(np.argsort(ranks, axis=1).astype(np.uint32).tobytes())
         self.stats_buffer = ctx.buffer(reserve=8)
         set_uniform(self.reproject, "ref_view", np.asarray(rig.ref_views, dtype=np.int32))
 
@@ -130,14 +132,14 @@ class DenseViews:
             self.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
             self.links.bind_to_image(LINK_IMAGE, read=True, write=True)
             self.stats_buffer.bind_to_storage_buffer(STATS_BUFFER)
+            self.ref_of_rank_buffer.bind_to_storage_buffer(REF_OF_RANK_BUFFER)
             self.holefill.run(math.ceil(h * self.views / HOLEFILL_WG), 1, 1)
             barrier(self.ctx, "texture", "buffer")
 
     def bind(self) -> None:
-        """Bind keys, links and the rank table for the shading pass."""
+        """Bind keys and links for the shading pass."""
         self.keys.use(UNIT_DENSE_KEYS)
         self.links.use(UNIT_DENSE_LINKS)
-        self.ref_of_rank_buffer.bind_to_storage_buffer(REF_OF_RANK_BUFFER)
 
     def stats(self) -> dict[str, int]:
         holes, unfilled = np.frombuffer(self.stats_buffer.read(), dtype=np.uint32)
