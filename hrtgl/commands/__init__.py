@@ -1,4 +1,4 @@
 """CLI commands, one module each with ``add_parser(subparsers)`` and ``run(args)``."""
-from . import compare, interleave, play, render
+from . import batch, bench, compare, interleave, play, render
 
-COMMANDS = [render, compare, play, interleave]
+COMMANDS = [render, compare, play, interleave, batch, bench]

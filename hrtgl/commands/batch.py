@@ -1,0 +1,62 @@
+"""``hrtgl batch``: frames A..B-1 of a scene sharded across Dask distributed workers."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from .. import __version__
+from ..errors import HrtglError
+from .common import add_scene_args, cpu_count, git_commit, load_inputs, positive_int, rig_overrides
+
+
+def add_parser(sub):
+    p = sub.add_parser("batch", help="render frames on Dask workers (several machines or local processes)",
+                       description="Render frames A to B-1 as panel PNGs (with --quilt also quilts), one Dask "
+                                   "task per frame, on the workers of a Dask scheduler, or without --scheduler "
+                                   "on a local cluster of worker processes. Frames whose PNGs are already "
+                                   "complete are kept (resume); every file is written atomically.")
+    add_scene_args(p)
+    p.add_argument("--method", default="hrt", help="hrt (default), ecvir, or another registered method")
+    p.add_argument("--frames", default="0:", metavar="A:B",
+                   help="frames A to B-1 (default 0: = every frame of the scene's [animation])")
+    p.add_argument("--out", metavar="DIR", help="output folder (default out/<scene name>)")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="a running Dask scheduler (default: start a local cluster of worker processes)")
+    p.add_argument("--workers", type=positive_int, default=2, metavar="N",
+                   help="local worker processes to start; with --scheduler, workers to wait for (default 2)")
+    p.add_argument("--quilt", action="store_true", help="also write each frame's views as a quilt PNG")
+    p.add_argument("--force", action="store_true", help="render again frames that are already complete")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return p
+
+
+def run(args) -> int:
+    from ..cameras import resolve_rig
+    from ..distributed import Job, parse_frames, run_batch
+    from ..methods import REGISTRY
+    if args.method not in REGISTRY:
+        raise HrtglError(f"--method {args.method}: must be one of {', '.join(REGISTRY)}")
+    scene, display = load_inputs(args)
+    frames = parse_frames(args.frames, scene.frames)
+    rig = resolve_rig(scene, display, **rig_overrides(args))
+    display.check_views(rig.views)
+    job = Job(scene=scene, display=display, rig=rig, method=args.method, fill=args.fill, quilt=args.quilt)
+    out = Path(args.out) if args.out else Path("out") / scene.name
+    record = {
+        "hrtgl": __version__, "commit": git_commit(), "command": sys.argv,
+        "scene": str(scene.path), "display": display.name, "method": args.method, "fill": args.fill,
+        "rig": {"views": rig.views, "refs": rig.refs, "ref_views": list(rig.ref_views),
+                "zero_parallax": rig.zero_parallax, "viewing_angle": rig.viewing_angle,
+                "spacing": rig.spacing, "view_size": list(rig.view_size)},
+        "panel_size": list(display.size), "frame_range": [frames.start, frames.stop],
+        "client_cpu_count": cpu_count(),
+    }
+    result = run_batch(job, frames, out, scheduler=args.scheduler, workers=args.workers, force=args.force,
+                       record=record, progress=not args.no_progress,
+                       say=lambda text: print(text, file=sys.stderr, flush=True))
+    rendered = len(result["frames"])
+    print(out / "batch.json")
+    per = ", ".join(f"{w} {n}" for w, n in sorted(result["workers"].items()))
+    wall = f" in {result['wall_s']:.1f} s" if "wall_s" in result else ""
+    print(f"{rendered} frames rendered{wall}, {len(result['skipped'])} kept; frames per worker: {per or 'none'}")
+    return 0

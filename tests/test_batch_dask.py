@@ -1,0 +1,112 @@
+"""hrtgl batch on Dask distributed: a LocalCluster of 2 worker processes on 127.0.0.1; the frames
+must equal the single-process render pixel for pixel; resume keeps complete frames."""
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from conftest import ROOT, SCENES
+from hrtgl import distributed
+from hrtgl.cameras import resolve_rig
+from hrtgl.distributed import Job, frame_names, parse_frames, pending_frames, png_is_complete, run_batch
+from hrtgl.errors import HrtglError
+from hrtgl.output import make_quilt
+from hrtgl.renderer import Renderer
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    """The local cluster hrtgl batch starts without --scheduler: 2 worker processes on 127.0.0.1."""
+    c = distributed._local_cluster(2)
+    assert len(c.workers) == 2 and c.scheduler_address.startswith("tcp://127.0.0.1:")
+    yield c
+    c.close()
+
+
+def read(path):
+    return np.asarray(Image.open(path))
+
+
+def test_parse_frames():
+    assert parse_frames("2:5", 60) == range(2, 5)
+    assert parse_frames("3:", 10) == range(3, 10)
+    assert parse_frames(":2", 10) == range(0, 2)
+    assert parse_frames("7", 10) == range(7, 8)
+    for text in ("5:5", "3:1", "-1:2", "a:b", "1:2:3"):
+        with pytest.raises(HrtglError, match="--frames"):
+            parse_frames(text, 10)
+
+
+def test_batch_identical_to_single_process(ctx, cluster, tmp_path, knot, small_display):
+    rig = resolve_rig(knot, small_display, views=8)
+    job = Job(scene=knot, display=small_display, rig=rig, quilt=True)
+    frames = range(3, 6)
+    said = []
+    rec = run_batch(job, frames, tmp_path, scheduler=cluster.scheduler_address, workers=2, progress=False,
+                    say=said.append)
+    assert [e["frame"] for e in rec["frames"]] == list(frames) and rec["skipped"] == []
+    assert rec["worker_count"] == 2
+    # one renderer per worker process, created on its first frame and reused after
+    firsts = [e["worker"] for e in rec["frames"] if not e["renderer_reused"]]
+    assert sorted(firsts) == sorted(set(firsts)) == sorted(rec["workers"])
+    assert sum(rec["workers"].values()) == 3
+    with Renderer(knot, small_display, rig, ctx=ctx) as r:
+        for f in frames:
+            panel_name, quilt_name = frame_names(knot.name, f, rig)
+            assert np.array_equal(read(tmp_path / panel_name), r.panel(f)), f
+            assert np.array_equal(read(tmp_path / quilt_name), make_quilt(r.views(f))), f
+    assert (tmp_path / "batch.json").is_file()
+    assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_batch_resume(cluster, tmp_path, knot, small_display):
+    rig = resolve_rig(knot, small_display, views=4, view_size=(128, 96))
+    job = Job(scene=knot, display=small_display, rig=rig, method="ecvir")
+    run_batch(job, range(0, 3), tmp_path, scheduler=cluster.scheduler_address, progress=False, say=lambda s: None)
+    names = [tmp_path / frame_names(knot.name, f, rig)[0] for f in range(3)]
+    kept = names[0].stat()
+    names[1].write_bytes(names[1].read_bytes()[:100])       # a truncated copy
+    names[2].unlink()
+    assert not png_is_complete(names[1]) and png_is_complete(names[0], small_display.size)
+    assert pending_frames(job, range(0, 3), tmp_path, force=False) == ([1, 2], [0])
+    said = []
+    rec = run_batch(job, range(0, 3), tmp_path, scheduler=cluster.scheduler_address, progress=False,
+                    say=said.append)
+    assert rec["skipped"] == [0] and [e["frame"] for e in rec["frames"]] == [1, 2]
+    assert "1 of 3 frames already complete" in said[0]
+    assert names[0].stat().st_mtime_ns == kept.st_mtime_ns and all(png_is_complete(n) for n in names)
+    rec = run_batch(job, range(0, 3), tmp_path, scheduler=cluster.scheduler_address, progress=False,
+                    say=said.append)
+    assert rec["skipped"] == [0, 1, 2] and rec["frames"] == []
+    rec = run_batch(job, range(0, 3), tmp_path, scheduler=cluster.scheduler_address, force=True, progress=False,
+                    say=said.append)
+    assert [e["frame"] for e in rec["frames"]] == [0, 1, 2]
+
+
+def test_cli(ctx, cluster, tmp_path, knot, small_display):
+    """The command line, against the running scheduler."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    out = tmp_path / "o"
+    res = subprocess.run([sys.executable, "-m", "hrtgl", "batch", SCENES / "knot.toml", "--display", "test-small",
+                          "--views", "6", "--frames", "10:12", "--out", out, "--workers", "2", "--no-progress",
+                          "--scheduler", cluster.scheduler_address],
+                         cwd=tmp_path, capture_output=True, text=True, timeout=300, env=env)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.splitlines()[0] == str(out / "batch.json")
+    assert "2 frames rendered" in res.stdout
+    rig = resolve_rig(knot, small_display, views=6)
+    with Renderer(knot, small_display, rig, ctx=ctx) as r:
+        for f in (10, 11):
+            assert np.array_equal(read(out / f"panel_{f:04d}.png"), r.panel(f))
+    bad = subprocess.run([sys.executable, "-m", "hrtgl", "batch", SCENES / "knot.toml", "--frames", "4:2"],
+                         cwd=tmp_path, capture_output=True, text=True, timeout=60, env=env)
+    assert bad.returncode == 2 and "--frames 4:2: need 0 <= A < B" in bad.stderr
+
+
+def test_unreachable_scheduler(monkeypatch):
+    monkeypatch.setattr(distributed, "CONNECT_TIMEOUT_S", 2.0)
+    with pytest.raises(HrtglError, match="--scheduler tcp://127.0.0.1:9: cannot connect"):
+        distributed.connect("tcp://127.0.0.1:9", 1)
