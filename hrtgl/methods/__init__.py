@@ -37,3 +37,4 @@ class Method:
 
 
 from . import ecvir, hrt  # noqa: E402,F401  (registration)
+from . import dibr  # noqa: E402,F401

@@ -1,0 +1,66 @@
+"""Colour+depth DIBR, the baseline class the seed compares HRT against (GMMDIBR, MVDRT):
+the M reference views are fully shaded from their own eyes (ECVIR's forward pass,
+M layers), then their depth goes through HRT's own dense stage (the same
+reprojection and hole fill, the same stage object) and the panel interleaves the
+warped colours. The one difference from HRT is where shading happens: before the
+warp (DIBR, view-dependent highlights frozen at the reference eyes) or after it
+(HRT, each view's own eye)."""
+from __future__ import annotations
+
+from ..stages.dense import DenseViews
+from ..stages.dibr_shade import DibrShading
+from ..stages.forward import ForwardViews
+from . import Method, register
+
+
+@register
+class DIBR(Method):
+    name = "dibr"
+
+    def references(self) -> ForwardViews:
+        """The M reference views, shaded (colour array + the depth array the warp reads)."""
+        r = self.r
+        rig = r.rig
+        return r.stage("dibr_references", (rig.refs, rig.view_size),
+                       lambda: ForwardViews(r.ctx, r.programs, rig.view_size, rig.refs, r.scene_defs))
+
+    def dense(self) -> DenseViews:
+        # HRT's dense stage itself (same cache entry, same programs): identical warping.
+        return self.r.method_impl("hrt").dense()
+
+    def shading(self) -> DibrShading:
+        r = self.r
+        return r.stage("dibr_shading", (r.rig.refs, r.layout),
+                       lambda: DibrShading(r.ctx, r.programs, r.layout, r.rig.refs))
+
+    def prepare(self, frame):
+        r = self.r
+        refs = self.references()
+        with r.timer.stage("ref_shade"):
+            refs.render(r.geometry, r.scene, r.ref_buffer, frame)
+        self.dense().run(refs.target.depth_glo, r.cams, r.timer)
+
+    def render_panel(self, framebuffer):
+        r = self.r
+        with r.timer.stage("warp_interleave"):
+            self.shading().render_panel(framebuffer, r.panel_map, r.scene, r.cams, self.references(), self.dense())
+
+    def views(self):
+        r = self.r
+        with r.timer.stage("warp_views"):
+            return self.shading().render_views(r.scene, r.cams, self.references(), self.dense())
+
+    def reference_depths(self) -> dict:
+        """The shaded references' depth of the last frame: depth_raw (M, H, W) reversed-Z
+        window depth and z (M, H, W) view depth (inf where nothing was drawn), rows top-down."""
+        import numpy as np
+
+        from .. import gl
+        r = self.r
+        cam = r.scene.camera
+        refs = self.references()
+        raw = gl.read_depth_array(refs.target.depth_glo, refs.size, refs.views)[:, ::-1]
+        with np.errstate(divide="ignore"):
+            z = np.where(raw > 0, cam.near * cam.far / (raw.astype(np.float64) * (cam.far - cam.near) + cam.near),
+                         np.inf)
+        return {"depth_raw": raw, "z": z}
