@@ -317,10 +317,10 @@ def test_cli_play_frames_and_record(tmp_path, headless):
         assert again.returncode == 2 and again.stderr.count("\n") == 1
         assert "panel_0000.png exists" in again.stderr and "--force" in again.stderr
         assert run("--force").returncode == 0
-        bad = run("--monitor", "7")
+        bad = run("--force", "--monitor", "7")
         assert bad.returncode == 2 and "--monitor 7: no such monitor index (connected: 0 'screen' 384x288)" \
             in bad.stderr
-    bad = subprocess.run([*map(str, args[:6]), "--method", "nope"], env=env, capture_output=True, text=True,
+    bad = subprocess.run([*map(str, args[:7]), "--method", "nope"], env=env, capture_output=True, text=True,
                          timeout=120, cwd=tmp_path)
     assert bad.returncode == 2 and "--method nope: must be one of " + ", ".join(REGISTRY) in bad.stderr
     assert sorted(p.name for p in rec.iterdir()) == ["panel_0000.png", "panel_0001.png", "panel_0002.png"]
