@@ -124,17 +124,19 @@ def parse_frames(text: str, scene_frames: int) -> range:
     return range(start, stop)
 
 
-def png_is_complete(path: Path, size: tuple[int, int] | None = None) -> bool:
-    """True if ``path`` is a PNG that decodes completely (and has ``size`` = (width, height))."""
-    from PIL import Image
-    try:
-        with Image.open(path) as im:
-            if im.format != "PNG" or (size is not None and im.size != tuple(size)):
-                return False
-            im.load()
-        return True
-    except Exception:   # missing, truncated, not an image: render it again
-        return False
+def png_is_complete(path: Path, size: tuple[int, int] | None = None, sha256: str | None = None) -> bool:
+    """True if ``path`` is a PNG that decodes completely (of ``size`` = (width, height), and whose
+    bytes hash to ``sha256``, when given). hrtgl.output.verify_png does the checking."""
+    from .output import verify_png
+    if size is None:
+        from PIL import Image
+        try:
+            with Image.open(path) as im:
+                im.load()
+                size = im.size
+        except Exception:   # missing, truncated, not an image
+            return False
+    return verify_png(path, (size[1], size[0], 3), sha256) is None
 
 
 def frame_names(scene_name: str, frame: int, rig: Rig) -> tuple[str, str]:
@@ -145,8 +147,52 @@ def frame_names(scene_name: str, frame: int, rig: Rig) -> tuple[str, str]:
                                                 views=rig.views)
 
 
-def pending_frames(job: Job, frames: range, out: Path, force: bool) -> tuple[list[int], list[int]]:
-    """(frames to render, frames already complete) for a resumed batch."""
+def job_params(job: Job) -> dict:
+    """What a resumed batch must share with the one whose frames it keeps (JSON-normalized)."""
+    import json
+    from .output import file_sha256
+    scene, display, rig = job.scene, job.display, job.rig
+    source = Path(display.source) if display.source else None
+    params = {
+        "scene": str(Path(scene.path).resolve()),
+        "scene_sha256": file_sha256(scene.path) if Path(scene.path).is_file() else None,
+        "mesh_sha256": {str(o.mesh): file_sha256(o.mesh) for o in scene.objects
+                        if o.mesh is not None and Path(o.mesh).is_file()},
+        "display": display.name,
+        "display_sha256": file_sha256(source) if source is not None and source.is_file() else None,
+        "method": job.method, "fill": job.fill, "quilt": job.quilt,
+        "rig": {"views": rig.views, "refs": rig.refs, "zero_parallax": rig.zero_parallax,
+                "viewing_angle": rig.viewing_angle, "spacing": rig.spacing, "view_size": list(rig.view_size)},
+    }
+    return json.loads(json.dumps(params))
+
+
+def recorded_frames(out: Path, params: dict, force: bool) -> dict[int, dict]:
+    """{frame: entry} of out/batch.json when it was made with the same parameters. Another
+    batch's batch.json there is an error unless ``force`` (which keeps nothing)."""
+    import json
+    path = out / "batch.json"
+    if force or not path.exists():
+        return {}
+    try:
+        old = json.loads(path.read_text())
+        there = old["params"]
+        entries = old.get("frames", [])
+    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError) as exc:
+        raise HrtglError(f"{path}: not a batch.json this hrtgl can resume from ({type(exc).__name__}); "
+                         "use --force to render every frame again, or another --out") from None
+    for key, value in params.items():
+        if there.get(key) != value:
+            raise HrtglError(f"{path}: that batch has {key} = {there.get(key)!r}, this run {value!r}; "
+                             "use --force to render every frame again, or another --out")
+    return {e["frame"]: e for e in entries if isinstance(e, dict) and isinstance(e.get("frame"), int)}
+
+
+def pending_frames(job: Job, frames: range, out: Path, force: bool,
+                   recorded: dict[int, dict] | None = None) -> tuple[list[int], list[int]]:
+    """(frames to render, frames already complete) for a resumed batch. A frame is complete when
+    its PNGs decode fully at the right size and, if batch.json recorded them, hash as recorded."""
+    recorded = recorded or {}
     todo, done = [], []
     qsize = None
     if job.quilt:
@@ -155,9 +201,10 @@ def pending_frames(job: Job, frames: range, out: Path, force: bool) -> tuple[lis
         qsize = (cols * job.rig.view_size[0], rows * job.rig.view_size[1])
     for f in frames:
         panel, quilt = frame_names(job.scene.name, f, job.rig)
-        ok = not force and png_is_complete(out / panel, job.display.size)
+        entry = recorded.get(f, {})
+        ok = not force and png_is_complete(out / panel, job.display.size, entry.get("panel_sha256"))
         if ok and job.quilt:
-            ok = png_is_complete(out / quilt, qsize)
+            ok = png_is_complete(out / quilt, qsize, entry.get("quilt_sha256"))
         (done if ok else todo).append(f)
     return todo, done
 
@@ -199,14 +246,23 @@ def connect(scheduler: str | None, workers: int):
 def run_batch(job: Job, frames: range, out: Path, *, scheduler: str | None = None, workers: int = 2,
               force: bool = False, record: dict | None = None, progress: bool = True, say=print) -> dict:
     """Render ``frames`` of ``job`` on Dask workers into ``out``; resumable (complete PNGs are
-    kept unless ``force``), every file written atomically. Returns the batch record
-    (also written as out/batch.json)."""
+    kept unless ``force``), every file written atomically. Returns the batch record, also
+    written as out/batch.json: ``frames`` (an entry per complete frame, kept or new),
+    ``rendered`` and ``skipped`` (frame numbers), ``workers`` (frames per worker)."""
+    import hashlib
     from tqdm import tqdm
-    from .output import atomic_write_bytes, prepare_out_dir, write_json
+    from .output import atomic_write_bytes, prepare_out_dir, remove_stale_temps, write_json
     out = prepare_out_dir(out)
-    todo, done = pending_frames(job, frames, out, force)
+    params = job_params(job)
+    recorded = recorded_frames(out, params, force)
+    todo, done = pending_frames(job, frames, out, force, recorded)
+    names = [out / n for f in frames for n in frame_names(job.scene.name, f, job.rig)] + [out / "batch.json"]
+    remove_stale_temps(names)   # what a killed run left half-written
     record = dict(record or {})
-    record.update(frames=[], skipped=done, workers={})
+    record.update(params=params, skipped=done, rendered=[], workers={})
+    record["frames"] = [recorded[f] for f in done if f in recorded]
+    record["frames"] += [{"frame": f, "panel": frame_names(job.scene.name, f, job.rig)[0]}
+                         for f in done if f not in recorded]
     if done:
         say(f"batch: {len(done)} of {len(frames)} frames already complete in {out}, kept")
     if not todo:
@@ -232,14 +288,19 @@ def run_batch(job: Job, frames: range, out: Path, *, scheduler: str | None = Non
                 except HrtglError as exc:
                     raise HrtglError(f"frame {frame}: {exc}") from None
                 panel, quilt = frame_names(job.scene.name, frame, job.rig)
-                atomic_write_bytes(out / panel, res.pop("panel_png"))
-                entry = {"frame": frame, "panel": panel, **res}
+                data = res.pop("panel_png")
+                atomic_write_bytes(out / panel, data)
+                entry = {"frame": frame, "panel": panel, "panel_sha256": hashlib.sha256(data).hexdigest()}
                 if "quilt_png" in res:
-                    atomic_write_bytes(out / quilt, entry.pop("quilt_png"))
-                    entry["quilt"] = quilt
+                    data = res.pop("quilt_png")
+                    atomic_write_bytes(out / quilt, data)
+                    entry.update(quilt=quilt, quilt_sha256=hashlib.sha256(data).hexdigest())
+                entry.update(res)
                 record["frames"].append(entry)
+                record["rendered"].append(frame)
                 record["workers"][res["worker"]] = record["workers"].get(res["worker"], 0) + 1
                 record["frames"].sort(key=lambda e: e["frame"])
+                record["rendered"].sort()
                 write_json(out / "batch.json", record)
                 bar.update(1)
         finally:

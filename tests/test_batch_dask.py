@@ -47,7 +47,7 @@ def test_batch_identical_to_single_process(ctx, cluster, tmp_path, knot, small_d
     said = []
     rec = run_batch(job, frames, tmp_path, scheduler=cluster.scheduler_address, workers=2, progress=False,
                     say=said.append)
-    assert [e["frame"] for e in rec["frames"]] == list(frames) and rec["skipped"] == []
+    assert [e["frame"] for e in rec["frames"]] == rec["rendered"] == list(frames) and rec["skipped"] == []
     assert rec["worker_count"] == 2
     # one renderer per worker process, created on its first frame and reused after
     firsts = [e["worker"] for e in rec["frames"] if not e["renderer_reused"]]
@@ -75,15 +75,25 @@ def test_batch_resume(cluster, tmp_path, knot, small_display):
     said = []
     rec = run_batch(job, range(0, 3), tmp_path, scheduler=cluster.scheduler_address, progress=False,
                     say=said.append)
-    assert rec["skipped"] == [0] and [e["frame"] for e in rec["frames"]] == [1, 2]
+    assert rec["skipped"] == [0] and rec["rendered"] == [1, 2]
+    assert [e["frame"] for e in rec["frames"]] == [0, 1, 2]
     assert "1 of 3 frames already complete" in said[0]
     assert names[0].stat().st_mtime_ns == kept.st_mtime_ns and all(png_is_complete(n) for n in names)
     rec = run_batch(job, range(0, 3), tmp_path, scheduler=cluster.scheduler_address, progress=False,
                     say=said.append)
-    assert rec["skipped"] == [0, 1, 2] and rec["frames"] == []
+    assert rec["skipped"] == [0, 1, 2] and rec["rendered"] == []
+    # a complete PNG with other pixels than batch.json recorded is rendered again
+    Image.fromarray(np.zeros((288, 384, 3), np.uint8)).save(names[2])
+    rec = run_batch(job, range(0, 3), tmp_path, scheduler=cluster.scheduler_address, progress=False,
+                    say=said.append)
+    assert rec["skipped"] == [0, 1] and rec["rendered"] == [2]
+    # another batch's folder: refused, unless --force
+    other = Job(scene=knot, display=small_display, rig=rig, method="hrt")
+    with pytest.raises(HrtglError, match="that batch has method = 'ecvir', this run 'hrt'; use --force"):
+        run_batch(other, range(0, 3), tmp_path, scheduler=cluster.scheduler_address, progress=False)
     rec = run_batch(job, range(0, 3), tmp_path, scheduler=cluster.scheduler_address, force=True, progress=False,
                     say=said.append)
-    assert [e["frame"] for e in rec["frames"]] == [0, 1, 2]
+    assert [e["frame"] for e in rec["frames"]] == rec["rendered"] == [0, 1, 2]
 
 
 def test_cli(ctx, cluster, tmp_path, knot, small_display):

@@ -54,7 +54,7 @@ def run(args) -> int:
     result = run_batch(job, frames, out, scheduler=args.scheduler, workers=args.workers, force=args.force,
                        record=record, progress=not args.no_progress,
                        say=lambda text: print(text, file=sys.stderr, flush=True))
-    rendered = len(result["frames"])
+    rendered = len(result["rendered"])
     print(out / "batch.json")
     per = ", ".join(f"{w} {n}" for w, n in sorted(result["workers"].items()))
     wall = f" in {result['wall_s']:.1f} s" if "wall_s" in result else ""
