@@ -96,6 +96,7 @@ class SceneObject:
     rotate: tuple[float, float, float] = (0.0, 0.0, 0.0)
     scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
     animated: bool = True
+    material_given: bool = False   # the TOML has [objects.material] (it overrides a mesh file's own)
 
     def model_matrix(self) -> np.ndarray:
         """4x4 float64, column-vector convention: translate * rotate(Z*Y*X) * scale."""
@@ -278,6 +279,7 @@ def _object(t: Table, index: int, base: Path) -> SceneObject:
         rotate=t.vector("rotate", default=(0.0, 0.0, 0.0)),
         scale=scale,
         animated=t.boolean("animated", True),
+        material_given=t.has("material"),
     )
     t.finish()
     return obj
