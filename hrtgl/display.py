@@ -83,7 +83,7 @@ class Display:
         missing = np.flatnonzero(used == 0)
         if missing.size:
             raise HrtglError(
-                f"display '{self.name}': lens period {self.period:g} and slant {self.slant:g} "
+                f"{self.source + ': ' if self.source else ''}display '{self.name}': lens period {self.period:g} and slant {self.slant:g} "
                 f"leave {missing.size} of {n_views} views without subpixels (e.g. view {missing[0]}); "
                 "choose a slant and period whose phases reach every view")
 

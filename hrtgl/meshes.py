@@ -116,6 +116,10 @@ def _child_message(exc: BaseException, memory: int) -> str:
         return f"parsing needs more than the {memory / 2**20:.0f} MiB memory limit"
     if isinstance(exc, _TooMany):
         return f"{exc.args[0]:,} triangles, at most {MAX_MESH_TRIANGLES:,} are supported"
+    if isinstance(exc, ModuleNotFoundError):
+        if exc.name in ("charset_normalizer", "chardet"):   # trimesh guesses the encoding of non-UTF-8 text
+            return "cannot read mesh: the file is neither a binary mesh nor UTF-8 text"
+        return f"cannot read mesh: trimesh needs the Python module '{exc.name}' for this file"
     text = str(exc).strip()
     return "cannot read mesh: " + (text.splitlines()[0] if text else type(exc).__name__)
 
@@ -179,16 +183,22 @@ def parse_mesh_file(path, memory: int | None = None, seconds: float | None = Non
 def _load_file(obj: SceneObject):
     """(vertices, faces) of the object's mesh file, with the file checked before parsing."""
     path = obj.mesh
-    if not path.exists():
+    try:
+        found, is_file = path.exists(), path.is_file()
+        size = path.stat().st_size if is_file else 0
+    except PermissionError:   # a folder on the way cannot be searched
+        raise HrtglError(f"{path}: mesh file is not readable (permission denied)") from None
+    except OSError as exc:
+        raise HrtglError(f"{path}: cannot read mesh file: {exc.strerror or exc}") from None
+    if not found:
         raise HrtglError(f"{path}: mesh file not found (object '{obj.name}')")
-    if not path.is_file():
+    if not is_file:
         raise HrtglError(f"{path}: mesh path is not a file (object '{obj.name}')")
-    size = path.stat().st_size
     if size == 0:
         raise HrtglError(f"{path}: mesh file is empty (object '{obj.name}')")
     if size > MAX_MESH_BYTES:
-        raise HrtglError(f"{path}: mesh file is {size / 2**30:.1f} GiB, over the "
-                         f"{MAX_MESH_BYTES / 2**30:g} GiB limit (object '{obj.name}')")
+        raise HrtglError(f"{path}: mesh file is {size:,} bytes, over the {MAX_MESH_BYTES:,}-byte limit "
+                         f"(object '{obj.name}')")
     try:
         with open(path, "rb") as f:
             f.read(1)

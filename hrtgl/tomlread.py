@@ -10,9 +10,15 @@ from .errors import HrtglError
 
 def load_toml(path: Path, what: str) -> dict:
     path = Path(path)
-    if not path.exists():
+    try:
+        found, is_file = path.exists(), path.is_file()
+    except PermissionError:   # a folder on the way cannot be searched
+        raise HrtglError(f"{path}: {what} file is not readable (permission denied)") from None
+    except OSError as exc:
+        raise HrtglError(f"{path}: cannot read {what} file: {exc.strerror or exc}") from None
+    if not found:
         raise HrtglError(f"{path}: {what} file not found")
-    if not path.is_file():
+    if not is_file:
         raise HrtglError(f"{path}: {what} path is not a file")
     try:
         text = path.read_bytes().decode("utf-8")

@@ -102,6 +102,8 @@ def run(args) -> int:
     from tqdm import tqdm
     scene, display = load_inputs(args)
     frames = frame_range(args.frames, scene)
+    Renderer._check_method(args.method)   # before anything is created
+    Renderer._check_fill(args.fill)
     if args.resume and args.force:
         raise HrtglError("--resume and --force: give one (--resume continues a batch, --force starts it over)")
     out = Path(args.out) if args.out else Path("out") / scene.name
