@@ -11,6 +11,7 @@ a plain method (tests call it directly); :meth:`Player.tick` draws one frame.
 """
 from __future__ import annotations
 
+import math
 import time
 import traceback
 from collections import deque
@@ -128,15 +129,22 @@ class Overlay:
         self.text = None
 
     def _upload(self, text: str) -> None:
+        """Lines of text; a tab splits a line into two columns (Pillow's default font is proportional)."""
         from PIL import Image, ImageDraw, ImageFont
         font = ImageFont.load_default()
-        probe = ImageDraw.Draw(Image.new("RGBA", (1, 1)))
-        left, top, right, bottom = probe.multiline_textbbox((0, 0), text, font=font, spacing=2)
-        pad = 4
-        size = (right - left + 2 * pad, bottom - top + 2 * pad)
+        rows = [line.split("\t", 1) for line in text.split("\n")]
+        ascent, descent = font.getmetrics()
+        line_h, pad, gap = ascent + descent + 2, 4, 10
+        col = max((font.getlength(r[0]) for r in rows if len(r) == 2), default=0) + gap
+        width = max(font.getlength(r[0]) if len(r) == 1 else col + font.getlength(r[1]) for r in rows)
+        size = (int(math.ceil(width)) + 2 * pad, line_h * len(rows) + 2 * pad)
         image = Image.new("RGBA", size, (0, 0, 0, 190))
-        ImageDraw.Draw(image).multiline_text((pad - left, pad - top), text, font=font,
-                                              fill=(255, 255, 255, 255), spacing=2)
+        draw = ImageDraw.Draw(image)
+        for n, parts in enumerate(rows):
+            y = pad + n * line_h
+            draw.text((pad, y), parts[0], font=font, fill=(255, 255, 255, 255))
+            if len(parts) == 2:
+                draw.text((pad + col, y), parts[1], font=font, fill=(255, 255, 255, 255))
         if self.texture is not None and self.texture.size != size:
             self.texture.release()
             self.texture = None
@@ -497,7 +505,7 @@ class Player:
         r = self.renderer
         state = "paused" if self.paused else "playing"
         return (f"hrtgl player  (H hides this)\n{self.status_text()}\nfill {r.fill}  frame {self.frame} "
-                f"({state})\n\n" + key_table_text())
+                f"({state})\n\n" + "\n".join(f"{k}\t{what}" for k, what in KEY_TABLE))
 
     def read_screen(self) -> np.ndarray:
         """The window's framebuffer as drawn so far this frame: (H, W, 3) uint8, rows top-down."""
