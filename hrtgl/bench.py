@@ -192,6 +192,8 @@ class Variants:
         self.scene_dir = Path(scene_dir)
         self._tmp = tempfile.TemporaryDirectory(prefix="hrtgl-bench-")
         self._scenes: dict[str, object] = {}
+        self._displays: dict[tuple, tuple] = {}
+        self._bases: dict[str, object] = {}
 
     def scene(self, spec: SceneSpec):
         from .scene import load_scene
@@ -212,8 +214,16 @@ class Variants:
         without subpixels, a variant with the slant divided by the smallest integer that
         reaches them all (the seed's 8K lens has phases in steps of 1/100: 150 or 200
         views need 1/200). Returns (display, display id)."""
+        key = (name, views)
+        if key not in self._displays:
+            self._displays[key] = self._display_for(name, views)
+        return self._displays[key]
+
+    def _display_for(self, name: str, views: int):
         from .display import builtin_profiles, load_display
-        base = load_display(name)
+        if name not in self._bases:
+            self._bases[name] = load_display(name)
+        base = self._bases[name]
         try:
             base.check_views(views)
             return base, base.name
@@ -384,11 +394,11 @@ class Bench:
         self.state = source_state()
         self.progress = progress
         self.run_id = datetime.datetime.now(datetime.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
-        self.results.data["runs"].append({
+        self._run_entry = {
             "id": self.run_id, "command": list(command if command is not None else sys.argv),
             "renderer": self.renderer, "cpu_count": os.cpu_count(), **self.state,
             "platform": platform.platform(), "python": platform.python_version(),
-            "settings": settings_json(settings)})
+            "settings": settings_json(settings)}
         self.variants = Variants(settings.scene_dir)
 
     def close(self):
@@ -412,6 +422,9 @@ class Bench:
     def run(self, names) -> dict:
         """Run the named sweeps (resuming); returns the results data."""
         sweeps = expand(names)
+        if not sweeps:
+            return self.results.data
+        self.results.data["runs"].append(dict(self._run_entry, sweeps=sweeps))
         todo = []      # (job, display id, [(method, key)])
         for name in sweeps:
             keys = []
@@ -515,7 +528,15 @@ class Bench:
         from .metrics import psnr_per_view
         views = r.views(0, method=method)
         p = psnr_per_view(views, truth)
-        rec.update(psnr_mean=float(p.mean()), psnr_worst=float(p.min()), psnr_worst_view=int(p.argmin()),
+        # the quality number is over the new (non-reference) views: a colour method reproduces its
+        # references exactly, which the capped 100 dB of an identical view would count as a gain
+        new = np.ones(len(p), bool)
+        new[list(r.rig.ref_views)] = False
+        if not new.any():
+            new[:] = True
+        q = p[new]
+        rec.update(psnr_mean=float(q.mean()), psnr_worst=float(q.min()),
+                   psnr_worst_view=int(np.flatnonzero(new)[q.argmin()]), psnr_mean_all=float(p.mean()),
                    psnr_views=[round(float(v), 3) for v in p])
 
     def _floor(self, r, job) -> float:
@@ -727,19 +748,20 @@ def tables_markdown(data: dict, summary: dict, chart_dir: str = ".") -> str:
                      + f" | {_ms(r['frame_ms'])} | {_ms(r.get('floor_ms'))} | "
                      + ("—" if ratio is None else f"{ratio:.0f}x") + " |")
     if "fig10" in summary:
-        L += ["", "**Fig. 10, mean PSNR against ECVIR (dB)**, same rig as Table 3:", "",
+        L += ["", "**Fig. 10, PSNR against ECVIR (dB)**, mean over the new (non-reference) views, same rig "
+              "as Table 3:", "",
               "| scene | HRT | DIBR | HRT − DIBR |", "|---|---:|---:|---:|"]
         for r in summary["fig10"]:
             L.append(f"| {r['scene']} | {_db(r.get('hrt'))} | {_db(r.get('dibr'))} | {_db(r.get('hrt_minus_dibr'))} |")
     if "fig13" in summary:
-        L += ["", "**Fig. 13, PSNR against ECVIR vs shininess (dB)**, one sphere (`spheres.toml`'s "
-              "material, radius 1.6) over a diffuse floor:", "",
+        L += ["", "**Fig. 13, PSNR against ECVIR vs shininess (dB)** (new views), one sphere "
+              "(`spheres.toml`'s material, radius 1.6) over a diffuse floor:", "",
               "| shininess | HRT | DIBR | HRT − DIBR |", "|---:|---:|---:|---:|"]
         for r in summary["fig13"]:
             L.append(f"| {r['shininess']:g} | {_db(r.get('hrt'))} | {_db(r.get('dibr'))} | "
                      f"{_db(r.get('hrt_minus_dibr'))} |")
     if "fig12" in summary:
-        L += ["", "**Fig. 12, HRT PSNR and frame time vs reference count**:", "",
+        L += ["", "**Fig. 12, HRT PSNR (new views) and frame time vs reference count**:", "",
               "| refs | PSNR (dB) | frame (ms) |", "|---:|---:|---:|"]
         for r in summary["fig12"]:
             L.append(f"| {r['refs']} | {_db(r['psnr'])} | {_ms(r['frame_ms'])} |")
@@ -817,7 +839,7 @@ def draw_charts(data: dict, out: Path) -> list[Path]:
             ax.axvline(t, color=COLORS["ecvir"], lw=0.5, alpha=0.4, label="ECVIR (ground truth)" if i == 0 else None)
         ax.set_xscale("log")
         ax.set_xlabel("frame time (ms, log)")
-        ax.set_ylabel("mean PSNR against ECVIR (dB)")
+        ax.set_ylabel("PSNR against ECVIR (dB, mean over new views)")
         ax.set_title("Speed vs accuracy, every method and configuration measured")
         ax.legend(fontsize=8)
         ax.grid(True, which="both", alpha=0.3)
@@ -851,7 +873,8 @@ def draw_charts(data: dict, out: Path) -> list[Path]:
             bottom = [b + v for b, v in zip(bottom, vals)]
         floor = [r.get("floor_ms") for r in rows]
         if all(f is not None for f in floor):
-            ax.scatter(range(len(rows)), floor, marker="_", s=400, color="k", label="write-only floor", zorder=3)
+            ax.bar([i + 0.4 for i in range(len(rows))], floor, 0.15, color="k",
+                   label="write-only floor (N x W x H)")
         ax.set_xticks(range(len(rows)))
         ax.set_xticklabels([r["scene"] for r in rows])
         ax.set_ylabel("ms")
@@ -869,7 +892,7 @@ def draw_charts(data: dict, out: Path) -> list[Path]:
                    color=COLORS.get(m), label=m.upper())
         ax.set_xticks([j + w * (len(methods) - 1) / 2 for j in range(len(rows))])
         ax.set_xticklabels([r["scene"] for r in rows])
-        ax.set_ylabel("mean PSNR against ECVIR (dB)")
+        ax.set_ylabel("PSNR against ECVIR (dB, new views)")
         ax.set_title("Fig. 10: PSNR per scene")
         ax.legend(fontsize=8)
         save(fig, "fig10")
@@ -892,13 +915,13 @@ def draw_charts(data: dict, out: Path) -> list[Path]:
     recs = _sweep_records(data, "fig12")
     if recs:
         fig, ax = line_chart("fig12", recs, lambda r: r["refs"], "reference views", "Fig. 12: HRT PSNR vs references",
-                             y="psnr_mean", ylabel="mean PSNR against ECVIR (dB)", logy=False)
+                             y="psnr_mean", ylabel="PSNR against ECVIR (dB, new views)", logy=False)
         save(fig, "fig12")
     recs = _sweep_records(data, "fig13")
     if recs:
         fig, ax = line_chart("fig13", recs, lambda r: r["scene_params"]["shininess"], "shininess",
                              "Fig. 13: PSNR vs shininess (one sphere)", y="psnr_mean",
-                             ylabel="mean PSNR against ECVIR (dB)", logy=False)
+                             ylabel="PSNR against ECVIR (dB, new views)", logy=False)
         ax.set_xscale("symlog", linthresh=8)
         save(fig, "fig13")
     recs = _sweep_records(data, "fig14-views")

@@ -45,7 +45,9 @@ def add_scene_args(p, methods=True) -> None:
     p.add_argument("--display", default="seed-8k", metavar="PROFILE",
                    help="display profile: built-in name (seed-8k, test-small) or TOML path (default seed-8k)")
     p.add_argument("--views", type=positive_int, metavar="N", help="number of views (default: display's)")
-    p.add_argument("--refs", type=positive_int, metavar="M", help="number of reference views (default 4)")
+    p.add_argument("--refs", type=refs_arg, metavar="M", help="number of reference views (default 4), or 'auto': "
+                   "the fewest meeting --target-psnr against ECVIR on a calibration frame")
+    p.add_argument("--target-psnr", type=finite_float, metavar="DB", help="with --refs auto: mean PSNR (dB) to meet")
     p.add_argument("--view-size", type=view_size, metavar="WxH", help="size of each view (default: display's)")
     p.add_argument("--zero-parallax", type=finite_float, metavar="D", help="zero-parallax distance d_h")
     p.add_argument("--viewing-angle", type=finite_float, metavar="DEG", help="viewing angle in degrees")
@@ -53,9 +55,32 @@ def add_scene_args(p, methods=True) -> None:
                    help="hole fill: seed Eq. 5 interpolation, or depth-aware (prefer background)")
 
 
+def refs_arg(text: str):
+    return "auto" if text.strip() == "auto" else positive_int(text)
+
+
 def rig_overrides(args) -> dict:
-    return dict(views=args.views, refs=args.refs, view_size=args.view_size,
-                zero_parallax=args.zero_parallax, viewing_angle=args.viewing_angle)
+    """The rig values given on the command line. ``--refs auto`` is resolved here: a
+    calibration render picks the count (hrtgl/adaptive.py), reported on stderr."""
+    rig = dict(views=args.views, refs=args.refs, view_size=args.view_size,
+               zero_parallax=args.zero_parallax, viewing_angle=args.viewing_angle)
+    target = getattr(args, "target_psnr", None)
+    if args.refs == "auto":
+        if target is None:
+            raise HrtglError("--refs auto: give the PSNR to meet with --target-psnr DB")
+        import sys
+        from ..adaptive import choose_refs
+        scene, display = load_inputs(args)
+        frames = getattr(args, "frames", None)
+        first = frame_range(frames, scene)[0] if frames is not None else 0
+        choice = choose_refs(scene, display, target, frame=first, fill=getattr(args, "fill", "linear"),
+                             **{k: v for k, v in rig.items() if k != "refs"})
+        print(f"hrtgl: {choice.describe()}", file=sys.stderr)
+        args.refs_choice = choice.as_dict()
+        rig["refs"] = choice.refs
+    elif target is not None:
+        raise HrtglError("--target-psnr: only with --refs auto")
+    return rig
 
 
 def load_inputs(args):

@@ -34,7 +34,9 @@ def compare_frame(r: Renderer, frame: int, method: str) -> dict:
     result = {"frame": frame, "timings_ms": timings}
     if method in ("hrt", "dibr"):
         result.update(r.dense_stats())
-        result["nonfinite"] = count_nonfinite(r.gbuffers())
+        # HRT: its G-buffers; DIBR (no G-buffers): its shaded references' depth
+        refs = r.gbuffers() if method == "hrt" else r.method_impl(method).reference_depths()
+        result["nonfinite"] = count_nonfinite(refs)
     result["nonfinite"] = result.get("nonfinite", 0) + int(np.count_nonzero(~np.isfinite(views.astype(np.float32))))
     r.panel(frame, method="ecvir")
     result["ecvir_timings_ms"] = r.timings

@@ -1,0 +1,92 @@
+"""Colour+depth DIBR: the same dense stage as HRT, references exact, panel = interleaved views."""
+import numpy as np
+import pytest
+
+from conftest import SCENES
+from hrtgl.commands.compare import compare_frame
+from hrtgl.metrics import PSNR_CAP, psnr_per_view
+from hrtgl.renderer import Renderer
+from hrtgl.scene import load_scene
+from hrtgl.stages.common import StageTimer
+from hrtgl.stages.floor import FloorPass
+
+
+def interleave_reference(display, views):
+    """numpy twin of the colour interleave: each subpixel takes its channel from its
+    view's pixel under the subpixel's centre (as glsl/common_interleave.glsl)."""
+    n, h, w, _ = views.shape
+    W, H = display.size
+    vmap = display.view_map(n).reshape(H, W, 3)
+    y_gl = (H - 1 - np.arange(H))[:, None, None]
+    x = np.arange(W)[None, :, None]
+    i = np.arange(3)[None, None, :]
+    px = np.clip(np.floor((x + (i + 0.5) / 3.0) * w / W).astype(int), 0, w - 1)
+    py = np.clip(np.floor((y_gl + 0.5) * h / H).astype(int), 0, h - 1)
+    row = h - 1 - py
+    return views[vmap, np.broadcast_to(row, vmap.shape), np.broadcast_to(px, vmap.shape),
+                 np.broadcast_to(i, vmap.shape)]
+
+
+@pytest.fixture(scope="module")
+def spheres_run(ctx, small_display):
+    scene = load_scene(SCENES / "spheres.toml")
+    with Renderer(scene, small_display, ctx=ctx, views=8, refs=3) as r:
+        truth = r.views(0, method="ecvir")
+        hrt = r.views(0, method="hrt")
+        hrt_keys = r.method_impl("hrt").dense().read_keys().copy()
+        dibr_panel = r.panel(0, method="dibr")
+        timings = r.timings
+        dibr = r.views(0, method="dibr")
+        dibr_keys = r.method_impl("dibr").dense().read_keys().copy()
+        same_stage = r.method_impl("dibr").dense() is r.method_impl("hrt").dense()
+        stats = r.dense_stats()
+        result = compare_frame(r, 0, "dibr")
+        refs = list(r.rig.ref_views)
+    return dict(truth=truth, hrt=hrt, dibr=dibr, panel=dibr_panel, hrt_keys=hrt_keys, dibr_keys=dibr_keys,
+                same_stage=same_stage, stats=stats, compare=result, refs=refs, timings=timings)
+
+
+def test_dibr_warps_with_hrts_dense_stage(spheres_run):
+    assert spheres_run["same_stage"]
+    # same geometry pass, same reprojection and fill: bit-identical dense keys
+    assert np.array_equal(spheres_run["hrt_keys"], spheres_run["dibr_keys"])
+    assert spheres_run["stats"]["unfilled"] == 0
+
+
+def test_dibr_references_exact_and_quality_floor(spheres_run):
+    p = psnr_per_view(spheres_run["dibr"], spheres_run["truth"])
+    refs = spheres_run["refs"]
+    # a reference view is ECVIR's own forward pass from that camera: identical pixels
+    assert np.all(p[refs] == PSNR_CAP)
+    others = np.delete(p, refs)
+    assert others.min() > 30.0, p
+
+
+def test_dibr_panel_is_its_views_interleaved(spheres_run, small_display):
+    expected = interleave_reference(small_display, spheres_run["dibr"])
+    assert np.array_equal(spheres_run["panel"], expected)
+    assert {"ref_shade", "clear", "reproject", "holefill", "warp_interleave"} <= set(spheres_run["timings"])
+
+
+def test_compare_handles_dibr(spheres_run):
+    res = spheres_run["compare"]
+    assert res["nonfinite"] == 0 and res["unfilled"] == 0 and res["holes"] == spheres_run["stats"]["holes"]
+    assert len(res["psnr"]) == 8
+
+
+def test_floor_pass_writes_every_pixel(ctx):
+    from hrtgl.shaders import ProgramCache
+    programs = ProgramCache(ctx)
+    floor = FloorPass(ctx, programs, (70, 5), 3)
+    try:
+        timer = StageTimer(ctx)
+        floor.run(timer)
+        got = floor.read()
+        assert timer.times["floor"] >= 0.0
+    finally:
+        floor.release()
+        floor.release()
+        programs.release()
+    x = np.arange(70)[None, None, :]
+    y = np.arange(5)[None, :, None]
+    assert np.array_equal(got, np.broadcast_to(x ^ (y << 11), (3, 5, 70)).astype(np.uint32))
