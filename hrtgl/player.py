@@ -218,6 +218,7 @@ class Player:
         self._shot_pending = False
         self._warned_size = None
         self.glfw = _glfw()
+        self._keys = self._bindings()
         self.window = None
         self.renderer = self.overlay = self.ctx = None
         self._glfw_up = False
@@ -345,8 +346,6 @@ class Player:
         g = self.glfw
         if action not in (g.PRESS, g.REPEAT):
             return
-        if not hasattr(self, "_keys"):
-            self._keys = self._bindings()
         entry = self._keys.get(key)
         if entry is None:
             return
