@@ -12,8 +12,8 @@ measurement a write-only floor pass over the same N x W x H pixels
 memory traffic.
 
 Results go to ``<out>/results.json`` after every measurement (atomically), keyed
-so that a rerun resumes: a measurement already there from the same commit and
-GL renderer is not repeated. Charts (PNG, matplotlib Agg) and ``tables.md`` are
+so that a rerun resumes: a measurement already there (same GL renderer, at least
+as many frames) is not repeated; ``--force`` starts a new file. Charts (PNG, matplotlib Agg) and ``tables.md`` are
 drawn from that file. ``--quick`` shrinks every sweep to seconds (tests).
 
 Sweeps (the seed paper's tables and figures): table3, table4, fig10, fig12,
@@ -67,9 +67,9 @@ class Settings:
     psnr_frames: int = 1                  # timed frames for the accuracy-only sweep (fig13)
     table_scenes: list[str] | None = None  # None: every scenes/*.toml
     fig14_scene: str = "knot"             # the seed's Figs. 12-14 use its ~1 K "monkey"
-    views_list: list[int] = field(default_factory=lambda: [10, 25, 50, 100, 150, 200])
+    views_list: list[int] = field(default_factory=lambda: [10, 25, 50, 100, 200])
     sizes: list[tuple[int, int]] = field(default_factory=lambda: [(256, 192), (512, 384), (768, 576), (1024, 768)])
-    refs_list: list[int] = field(default_factory=lambda: list(range(1, 9)))
+    refs_list: list[int] = field(default_factory=lambda: [1, 2, 3, 4, 6, 8])
     blocks: list[int] = field(default_factory=lambda: [1, 3, 8, 16, 42, 76])   # ~870 .. 5.0 M triangles
     shininess: list[float] = field(default_factory=lambda: [0.0, 8.0, 32.0, 128.0, 512.0])
     methods: list[str] | None = None      # None: hrt, dibr, ecvir (and brt where registered)
@@ -327,6 +327,9 @@ def source_state() -> dict:
     from .commands.common import git_commit
     commit = git_commit()
     dirty = None
+    if commit is None and os.environ.get("HRTGL_BENCH_COMMIT"):
+        # a run from an exported tree (git archive) of that commit: clean by construction
+        return {"commit": os.environ["HRTGL_BENCH_COMMIT"], "dirty": False}
     if commit:
         root = Path(__file__).resolve().parents[1]
         try:
@@ -360,10 +363,11 @@ class Results:
     def records(self) -> dict:
         return self.data["records"]
 
-    def reusable(self, key: str, state: dict, renderer: str, frames: int) -> bool:
+    def reusable(self, key: str, renderer: str, frames: int) -> bool:
+        """Kept from an earlier run: same GL renderer, at least as many timed frames. Records
+        keep their commit (the tables list every commit they come from); --force re-measures."""
         rec = self.records.get(key)
-        return (rec is not None and rec.get("commit") == state["commit"] and rec.get("renderer") == renderer
-                and rec.get("frames", 0) >= frames)
+        return rec is not None and rec.get("renderer") == renderer and rec.get("frames", 0) >= frames
 
     def put(self, record: dict) -> None:
         self.records[record["key"]] = record
@@ -441,7 +445,7 @@ class Bench:
         for job, disp_id, pairs in todo:
             g = groups.setdefault((job.scene, disp_id), {})
             for method, key in pairs:
-                if key in g or self.results.reusable(key, self.state, self.renderer, job.frames):
+                if key in g or self.results.reusable(key, self.renderer, job.frames):
                     continue
                 g[key] = (job, method)
         total = sum(len(g) for g in groups.values())

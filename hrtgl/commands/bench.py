@@ -48,8 +48,8 @@ def add_parser(sub):
         "bench", help="speed and accuracy sweeps (the seed's Tables 3-4, Figs. 10-14), JSON + charts",
         description="Run named sweeps and write <out>/results.json (every measurement: per-stage median "
                     "times, PSNR against ECVIR, GL renderer, CPU count, commit), PNG charts and tables.md. "
-                    "Reruns resume: measurements already in results.json from the same commit and renderer "
-                    "are kept. Sweeps: " + ", ".join(NAMES) + ".")
+                    "Reruns resume: measurements already in results.json (same GL renderer, at least as many "
+                    "frames) are kept; --force starts anew. Sweeps: " + ", ".join(NAMES) + ".")
     p.add_argument("sweeps", nargs="+", metavar="SWEEP", help="table3, table4, fig10, fig12, fig13, fig14-views, "
                    "fig14-size, fig14-refs, fig14-triangles, all (every sweep), charts (redraw only)")
     p.add_argument("--out", metavar="DIR", help="output folder (default out/bench, or out/bench-quick with --quick)")
