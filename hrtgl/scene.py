@@ -37,6 +37,22 @@ PRIMITIVES: dict[str, dict[str, tuple]] = {
 }
 
 MAX_LIGHTS = 8
+MAX_PRIMITIVE_TRIANGLES = 50_000_000   # like meshes.MAX_MESH_TRIANGLES: a few GB to build, not hundreds
+
+
+def primitive_triangles(kind: str, p: dict) -> int:
+    """Triangles a primitive with these params makes (an upper bound where trimesh rounds)."""
+    return {
+        "box": lambda: 12, "plane": lambda: 2,
+        "icosphere": lambda: 20 * 4 ** p["subdivisions"],
+        "bumpy_sphere": lambda: 20 * 4 ** p["subdivisions"],
+        "uv_sphere": lambda: 4 * (p["rings"] + 1) * (p["segments"] + 1),
+        "cylinder": lambda: 4 * p["sections"], "cone": lambda: 2 * p["sections"],
+        "capsule": lambda: 2 * (p["count"] + 1) ** 2,
+        "torus": lambda: 2 * p["major_sections"] * p["minor_sections"],
+        "torus_knot": lambda: 2 * p["segments"] * p["sides"],
+        "city": lambda: p["blocks"] ** 2 * (8 * p["floors"] * p["columns"] + 2),
+    }[kind]()
 # Ranges that keep every product the shaders form finite in float32 (|world| <= 1e15,
 # so squared lengths stay below 3e38) and shininess representable in the G-buffer's float16.
 MAX_COORDINATE = 1e15
@@ -249,6 +265,10 @@ def _params(t: Table | None, kind: str, owner: Table) -> tuple:
             value = t.number(key, default, lo=lo, hi=hi)
         out.append((key, value))
     t.finish()
+    tris = primitive_triangles(kind, dict(out))
+    if tris > MAX_PRIMITIVE_TRIANGLES:
+        raise HrtglError(f"{t.file}: [{t.section}]: {kind} with these params makes about {tris:,} triangles; "
+                         f"at most {MAX_PRIMITIVE_TRIANGLES:,} are supported")
     return tuple(out)
 
 

@@ -133,6 +133,9 @@ CASES = [
          ("[objects[0].params] subdivisions = 40: must be >= 0 and <= 7",)),
     Case("scene-params-wrong-type", lambda t: render(t, S(t, "subdivisions = 3", "subdivisions = 3.5")),
          ("[objects[0].params] subdivisions = 3.5: must be an integer, got float",)),
+    Case("scene-primitive-too-many-triangles", lambda t: render(t, S(t, ICO, 'primitive = "city"\n'
+                                                                      'params = { blocks = 400, floors = 400 }')),
+         ("[objects[0].params]: city with these params makes about 3,072,320,000 triangles; at most 50,000,000",)),
     Case("scene-mesh-with-params", lambda t: render(t, S(t, 'primitive = "icosphere"', 'mesh = "m.obj"',
                                                          files={"m.obj": TRI})),
          ("[objects[0]] params", "only primitives take params")),
@@ -318,6 +321,29 @@ def test_debug_shows_traceback(tmp_path, capsys):
     argv = render(tmp_path, scene_file(tmp_path, "far = 50.0", "far = 0.25"), "--debug")
     with pytest.raises(HrtglError, match=r"far = 0.25: must be greater than near"):
         main([str(a) for a in argv])
+
+
+def test_repaired_not_refused(tmp_path):
+    """Zero-length normals and some degenerate faces are repaired, not refused: the mesh
+    loads with unit normals on every vertex and without the zero-area triangles."""
+    from hrtgl import procedural
+    from hrtgl.scene import load_scene
+    obj = ("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 2 0 0\nvn 0 0 0\nvn 0 0 0\nvn 0 0 0\nvn 0 0 0\n"
+           "f 1//1 2//2 3//3\nf 1//1 2//2 4//4\nf 3 3 3\n")
+    mesh = meshes.build_mesh(load_scene(mesh_scene(tmp_path, obj)).objects[0])
+    assert mesh.triangles == 1
+    assert np.allclose(np.linalg.norm(mesh.normals, axis=1), 1.0, atol=1e-6)
+    # a generator's zero and NaN normals are replaced by smooth ones
+    v, f, n = procedural.plane((1.0, 1.0))
+    n = n.copy()
+    n[0] = 0.0
+    n[1] = np.nan
+    gens = dict(procedural.GENERATORS, plane=lambda size: (v, f, n))
+    scene = load_scene(scene_file(tmp_path, ICO, 'primitive = "plane"'))
+    import unittest.mock
+    with unittest.mock.patch.dict(procedural.GENERATORS, gens):
+        mesh = meshes.build_mesh(scene.objects[0])
+    assert np.all(np.isfinite(mesh.normals)) and np.allclose(np.linalg.norm(mesh.normals, axis=1), 1.0, atol=1e-6)
 
 
 # ---------------------------------------------------------------- real subprocesses
