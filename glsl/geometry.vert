@@ -14,6 +14,10 @@ uniform int layer_base;   // first view of this draw in the bound view buffer
 out vec3 v_world;
 out vec3 v_normal;
 flat out int v_view;
+#ifdef HAS_DIFFUSE_TEXTURE
+in vec2 in_uv;             // texture coordinates of a mesh file's textured parts
+out vec2 v_uv;
+#endif
 
 void main() {
     int view = layer_base + gl_InstanceID;
@@ -21,6 +25,9 @@ void main() {
     v_world = world.xyz;
     v_normal = normal_matrix * in_normal;
     v_view = view;
+#ifdef HAS_DIFFUSE_TEXTURE
+    v_uv = in_uv;
+#endif
     gl_Layer = gl_InstanceID;
     gl_Position = views[view].view_proj * world;
 }

@@ -191,8 +191,24 @@ def load_flat(out_dir) -> dict:
         flat = {"positions": data["positions"], "normals": data["normals"], "faces": data["faces"],
                 "uvs": data["uvs"] if "uvs" in data else None,
                 "textures": [data[f"texture{i}"] for i in range(meta["textures"])]}
-    flat["parts"] = [Part(first=int(p[0]), count=int(p[1]),
-                          material=Material(**{k: tuple(v) if isinstance(v, list) else v for k, v in p[2].items()})
-                          if p[2] is not None else None,
-                          texture=p[3]) for p in meta["parts"]]
+    flat["parts"] = [to_part(p) for p in meta["parts"]]
     return flat
+
+
+def to_part(p) -> Part:
+    """A flatten_scene part tuple (first, count, material dict or None, texture or None) as a Part."""
+    material = None
+    if p[2] is not None:
+        material = Material(**{k: tuple(v) if isinstance(v, (list, tuple)) else v for k, v in p[2].items()})
+    return Part(first=int(p[0]), count=int(p[1]), material=material, texture=None if p[3] is None else int(p[3]))
+
+
+def remap_parts(parts, keep: np.ndarray) -> tuple:
+    """Parts after dropping the triangles where ``keep`` is False (empty parts go)."""
+    before = np.concatenate([[0], np.cumsum(keep, dtype=np.int64)])
+    out = []
+    for part in parts:
+        first, count = int(before[part.first]), int(before[part.first + part.count] - before[part.first])
+        if count:
+            out.append(Part(first=first, count=count, material=part.material, texture=part.texture))
+    return tuple(out)

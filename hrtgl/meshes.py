@@ -1,4 +1,7 @@
-"""Scene objects -> triangle arrays ready for the GPU (positions, normals, indices)."""
+"""Scene objects -> triangle arrays ready for the GPU (positions, normals, indices).
+
+Mesh files are read as trimesh scenes: graph transforms applied, stored normals
+kept, and each geometry's material as a part (hrtgl/materials.py)."""
 from __future__ import annotations
 
 import os
@@ -32,6 +35,9 @@ class MeshData:
     positions: np.ndarray   # (V, 3) float32, object space
     normals: np.ndarray     # (V, 3) float32, unit length
     indices: np.ndarray     # (F, 3) uint32
+    uvs: np.ndarray | None = None    # (V, 2) float32 texture coordinates (mesh files with textures)
+    parts: tuple = ()                # materials.Part ranges of a mesh file with materials; () = one part
+    textures: tuple = ()             # (H, W, 4) uint8 base-colour images the parts index
 
     @property
     def triangles(self) -> int:
@@ -98,13 +104,11 @@ def _parse_child(path: str, out_dir: str, memory: int) -> None:
         used = 0
     resource.setrlimit(resource.RLIMIT_AS, (used + memory, used + memory))
     import trimesh
-    mesh = trimesh.load(path, force="mesh", process=False)
-    faces = np.asarray(getattr(mesh, "faces", np.zeros((0, 3))), dtype=np.int64).reshape(-1, 3)
-    if len(faces) > MAX_MESH_TRIANGLES:
-        raise _TooMany(len(faces))
-    np.save(os.path.join(out_dir, "faces.npy"), faces)
-    np.save(os.path.join(out_dir, "vertices.npy"),
-            np.asarray(getattr(mesh, "vertices", np.zeros((0, 3))), dtype=np.float64).reshape(-1, 3))
+    from .materials import flatten_scene, save_flat
+    flat = flatten_scene(trimesh.load(path, force="scene", process=False))
+    if len(flat["faces"]) > MAX_MESH_TRIANGLES:
+        raise _TooMany(len(flat["faces"]))
+    save_flat(flat, out_dir)
 
 
 class _TooMany(Exception):
@@ -125,9 +129,17 @@ def _child_message(exc: BaseException, memory: int) -> str:
 
 
 def parse_mesh_file(path, memory: int | None = None, seconds: float | None = None):
-    """(vertices (V, 3) float64, faces (F, 3) int64) of a mesh file, parsed by trimesh in a
-    forked child bounded in memory (RLIMIT_AS) and time (killed after ``seconds``).
+    """(vertices (V, 3) float64, faces (F, 3) int64) of a mesh file (see parse_mesh_parts)."""
+    flat = parse_mesh_parts(path, memory, seconds)
+    return flat["positions"], flat["faces"]
+
+
+def parse_mesh_parts(path, memory: int | None = None, seconds: float | None = None) -> dict:
+    """A mesh file's scene flattened (materials.flatten_scene: positions, normals with NaN rows
+    where none were stored, uvs, faces, parts, textures), parsed by trimesh in a forked child
+    bounded in memory (RLIMIT_AS) and time (killed after ``seconds``).
     Raises HrtglError naming the file for anything that goes wrong."""
+    from .materials import flatten_scene, load_flat, to_part
     path = Path(path)
     size = path.stat().st_size
     memory = memory if memory is not None else MESH_MEMORY_BASE + MESH_MEMORY_PER_BYTE * size
@@ -135,11 +147,11 @@ def parse_mesh_file(path, memory: int | None = None, seconds: float | None = Non
     import trimesh  # noqa: F401  (imported once here, not in every child)
     if not hasattr(os, "fork"):   # no fork (not POSIX): parse in this process, file-size limit only
         try:
-            mesh = trimesh.load(str(path), force="mesh", process=False)
+            flat = flatten_scene(trimesh.load(str(path), force="scene", process=False))
         except Exception as exc:
             raise HrtglError(f"{path}: {_child_message(exc, memory)}") from None
-        return (np.asarray(getattr(mesh, "vertices", np.zeros((0, 3))), np.float64).reshape(-1, 3),
-                np.asarray(getattr(mesh, "faces", np.zeros((0, 3))), np.int64).reshape(-1, 3))
+        flat["parts"] = [to_part(p) for p in flat["parts"]]
+        return flat
     with tempfile.TemporaryDirectory(prefix="hrtgl-mesh-") as tmp:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", DeprecationWarning)   # fork() with threads (Python >= 3.12)
@@ -177,11 +189,11 @@ def parse_mesh_file(path, memory: int | None = None, seconds: float | None = Non
         if os.WEXITSTATUS(status) != 0:
             text = err.read_text() if err.exists() else f"the mesh parser failed (exit status {os.WEXITSTATUS(status)})"
             raise HrtglError(f"{path}: {text}")
-        return np.load(Path(tmp) / "vertices.npy"), np.load(Path(tmp) / "faces.npy")
+        return load_flat(tmp)
 
 
 def _load_file(obj: SceneObject):
-    """(vertices, faces) of the object's mesh file, with the file checked before parsing."""
+    """The object's mesh file flattened (parse_mesh_parts), with the file checked before parsing."""
     path = obj.mesh
     try:
         found, is_file = path.exists(), path.is_file()
@@ -206,16 +218,17 @@ def _load_file(obj: SceneObject):
         raise HrtglError(f"{path}: mesh file is not readable (permission denied)") from None
     except OSError as exc:
         raise HrtglError(f"{path}: cannot read mesh file: {exc.strerror or exc}") from None
-    vertices, faces = parse_mesh_file(path)
-    if len(faces) == 0:
+    flat = parse_mesh_parts(path)
+    if len(flat["faces"]) == 0:
         raise HrtglError(f"{path}: mesh has no triangles (object '{obj.name}')")
-    return vertices, faces
+    return flat
 
 
 def build_mesh(obj: SceneObject) -> MeshData:
     """Triangles for one scene object, in object space."""
     params = dict(obj.params)
     normals = None
+    flat = None
     if obj.primitive in procedural.GENERATORS:
         vertices, faces, normals = procedural.GENERATORS[obj.primitive](**params)
     else:
@@ -226,7 +239,10 @@ def build_mesh(obj: SceneObject) -> MeshData:
             if obj.primitive in ("box", "cylinder", "cone"):
                 vertices, faces, normals = _split_sharp(mesh)
         else:
-            vertices, faces = _load_file(obj)
+            flat = _load_file(obj)
+            vertices, faces, normals = flat["positions"], flat["faces"], flat["normals"]
+            if np.isnan(normals).all():
+                normals = None   # none stored in the file: computed below, as for any mesh
         if not np.all(np.isfinite(vertices)):
             bad = int(np.count_nonzero(~np.isfinite(vertices).all(axis=1)))
             raise HrtglError(f"{obj.mesh or obj.name}: {bad} vertices are NaN or infinite (object '{obj.name}')")
@@ -240,7 +256,8 @@ def build_mesh(obj: SceneObject) -> MeshData:
     # degenerate (zero-area) triangles draw nothing; drop them so normals stay defined
     area2 = np.linalg.norm(np.cross(vertices[faces[:, 1]] - vertices[faces[:, 0]],
                                     vertices[faces[:, 2]] - vertices[faces[:, 0]]), axis=1)
-    faces = faces[area2 > 0]
+    keep = area2 > 0
+    faces = faces[keep]
     if len(faces) == 0:
         raise HrtglError(f"{obj.mesh or obj.name}: every triangle is degenerate (zero area) (object '{obj.name}')")
     if normals is None:
@@ -251,5 +268,12 @@ def build_mesh(obj: SceneObject) -> MeshData:
         bad = ~(np.isfinite(length[:, 0]) & (length[:, 0] > 1e-12))
         normals = np.where(bad[:, None], _smooth_normals(vertices, faces), normals / np.maximum(length, 1e-12))
         faces = _orient_to_normals(vertices, faces, normals)
+    extra = {}
+    if flat is not None and any(p.material is not None or p.texture is not None for p in flat["parts"]):
+        from .materials import remap_parts
+        parts = remap_parts(flat["parts"], keep)
+        textured = flat["uvs"] is not None and any(p.texture is not None for p in parts)
+        extra = {"parts": parts, "textures": tuple(flat["textures"]) if textured else (),
+                 "uvs": np.asarray(flat["uvs"], np.float32) if textured else None}
     return MeshData(positions=vertices.astype(np.float32), normals=normals.astype(np.float32),
-                    indices=faces.astype(np.uint32))
+                    indices=faces.astype(np.uint32), **extra)

@@ -32,6 +32,7 @@ UNIT_REF_MATERIAL = 2
 UNIT_DENSE_KEYS = 3
 UNIT_DENSE_LINKS = 4
 UNIT_VIEW_COLORS = 5
+UNIT_DIFFUSE_MAP = 6   # a textured part's base colour (HAS_DIFFUSE_TEXTURE programs)
 UNIT_REF_COLOR = 6  # DIBR: the shaded reference views
 
 REPROJECT_WG = (64, 1)

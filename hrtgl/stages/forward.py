@@ -17,6 +17,8 @@ class ForwardViews:
         self.views = views
         self.prog = programs.get(defines(**scene_defs), vertex_shader="geometry.vert",
                                  fragment_shader="forward.frag")
+        self.scene_defs = scene_defs
+        self.prog_textured = None   # HAS_DIFFUSE_TEXTURE variant, made for scenes with textured parts
         self.colors = ctx.texture_array((size[0], size[1], views), 4, dtype="f1")
         self.colors.filter = (0x2600, 0x2600)  # GL_NEAREST
         self.target = gl.LayeredTarget(ctx, size, views, [self.colors])
@@ -27,7 +29,12 @@ class ForwardViews:
         self.ctx.depth_func = ">"
         view_buffer.bind_to_storage_buffer(VIEW_BUFFER)
         set_lights(self.prog, scene)
-        geometry.draw(self.prog, frame, layer_base=0, instances=self.views)
+        if geometry.textured and self.prog_textured is None:
+            self.prog_textured = self.programs.get(defines(HAS_DIFFUSE_TEXTURE=1, **self.scene_defs),
+                                                   vertex_shader="geometry.vert", fragment_shader="forward.frag")
+        if self.prog_textured is not None:
+            set_lights(self.prog_textured, scene)
+        geometry.draw(self.prog, frame, layer_base=0, instances=self.views, textured_prog=self.prog_textured)
         self.ctx.disable(self.ctx.DEPTH_TEST)
 
     def read(self) -> np.ndarray:
@@ -39,4 +46,6 @@ class ForwardViews:
             self.target.release()
             self.colors.release()
             self.programs.put(self.prog)
+            if self.prog_textured is not None:
+                self.programs.put(self.prog_textured)
             self.target = None

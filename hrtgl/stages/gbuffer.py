@@ -22,6 +22,7 @@ class GBuffers:
         self.size = size
         self.refs = refs
         self.prog = programs.get(defines(), vertex_shader="geometry.vert", fragment_shader="gbuffer.frag")
+        self.prog_textured = None   # HAS_DIFFUSE_TEXTURE variant, made for scenes with textured parts
         w, h = size
         self.normal = ctx.texture_array((w, h, refs), 2, dtype="f2")
         self.material = ctx.texture_array((w, h, refs), 2, dtype="u4")
@@ -34,7 +35,10 @@ class GBuffers:
         self.ctx.enable(self.ctx.DEPTH_TEST)
         self.ctx.depth_func = ">"
         ref_view_buffer.bind_to_storage_buffer(VIEW_BUFFER)
-        geometry.draw(self.prog, frame, layer_base=0, instances=self.refs)
+        if geometry.textured and self.prog_textured is None:
+            self.prog_textured = self.programs.get(defines(HAS_DIFFUSE_TEXTURE=1), vertex_shader="geometry.vert",
+                                                   fragment_shader="gbuffer.frag")
+        geometry.draw(self.prog, frame, layer_base=0, instances=self.refs, textured_prog=self.prog_textured)
         self.ctx.disable(self.ctx.DEPTH_TEST)
 
     def bind(self) -> None:
@@ -60,6 +64,8 @@ class GBuffers:
             self.normal.release()
             self.material.release()
             self.programs.put(self.prog)
+            if self.prog_textured is not None:
+                self.programs.put(self.prog_textured)
             self.target = None
 
 

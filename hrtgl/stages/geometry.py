@@ -3,6 +3,12 @@
 One instanced draw per object covers many views: instance i goes to layer i
 (``gl_Layer`` from the vertex shader, GL_ARB_shader_viewport_layer_array),
 transformed by record ``layer_base + i`` of the bound view buffer.
+
+A mesh file with several materials is one object of several *parts*
+(hrtgl/materials.py): ranges of its index buffer drawn one after another with
+their own material uniforms; textured parts are drawn by the caller's
+HAS_DIFFUSE_TEXTURE variant of the program (with a UV buffer), when it gives one.
+Objects of one part and no texture take exactly the single-draw path.
 """
 from __future__ import annotations
 
@@ -11,7 +17,7 @@ import numpy as np
 
 from ..meshes import MeshData, build_mesh
 from ..scene import Scene
-from .common import set_matrix, set_uniform
+from .common import UNIT_DIFFUSE_MAP, set_matrix, set_uniform
 
 
 class SceneGeometry:
@@ -28,6 +34,16 @@ class SceneGeometry:
             ibo = ctx.buffer(mesh.indices.astype(np.uint32).tobytes())
             self._buffers.append((vbo, ibo))
         self._vaos: dict[int, tuple] = {}
+        # parts and textures of mesh files (none for primitives, or when the TOML gives a material)
+        self._parts = [tuple(getattr(mesh, "parts", ())) if not obj.material_given else ()
+                       for obj, mesh in zip(scene.objects, self.meshes)]
+        self._uv_buffers, self._textures = [], []
+        for parts, mesh in zip(self._parts, self.meshes):
+            uvs = getattr(mesh, "uvs", None)
+            used = uvs is not None and any(p.texture is not None for p in parts)
+            self._uv_buffers.append(ctx.buffer(np.asarray(uvs, np.float32).tobytes()) if used else None)
+            self._textures.append([_texture(ctx, img) for img in getattr(mesh, "textures", ())] if used else [])
+        self.textured = any(b is not None for b in self._uv_buffers)
 
     @property
     def triangles(self) -> int:
@@ -42,14 +58,16 @@ class SceneGeometry:
             lo, hi = np.minimum(lo, pts.min(0)), np.maximum(hi, pts.max(0))
         return lo, hi
 
-    def _vaos_for(self, prog):
+    def _vaos_for(self, prog, uv: bool = False):
         key = id(prog)   # the entry holds prog, so the id stays its own
         if key not in self._vaos:
             self._drop_released()
             self._vaos[key] = (prog, [
-                self.ctx.vertex_array(prog, [(vbo, "3f 3f", "in_position", "in_normal")], index_buffer=ibo,
-                                      index_element_size=4)
-                for vbo, ibo in self._buffers])
+                self.ctx.vertex_array(prog, [(vbo, "3f 3f", "in_position", "in_normal")]
+                                      + ([(uvb, "2f", "in_uv")] if uv and uvb is not None else []),
+                                      index_buffer=ibo, index_element_size=4)
+                if not uv or uvb is not None else None
+                for (vbo, ibo), uvb in zip(self._buffers, self._uv_buffers)])
         return self._vaos[key][1]
 
     def _drop_released(self):
@@ -58,29 +76,71 @@ class SceneGeometry:
         for key, (prog, vaos) in list(self._vaos.items()):
             if isinstance(prog.mglo, moderngl.InvalidObject):
                 for vao in vaos:
-                    vao.release()
+                    if vao is not None:
+                        vao.release()
                 del self._vaos[key]
 
-    def draw(self, prog, frame: int, layer_base: int, instances: int) -> None:
-        """Draw every object once per layer with its transform and material uniforms."""
+    def draw(self, prog, frame: int, layer_base: int, instances: int, textured_prog=None) -> None:
+        """Draw every object once per layer with its transform and material uniforms.
+        ``textured_prog``: the HAS_DIFFUSE_TEXTURE variant of ``prog`` for textured parts (without
+        it they are drawn by ``prog`` with their material's factors only)."""
         set_uniform(prog, "layer_base", int(layer_base))
-        for obj, vao in zip(self.scene.objects, self._vaos_for(prog)):
+        tex_vaos = None
+        if textured_prog is not None and self.textured:
+            set_uniform(textured_prog, "layer_base", int(layer_base))
+            set_uniform(textured_prog, "diffuse_map", UNIT_DIFFUSE_MAP)
+            tex_vaos = self._vaos_for(textured_prog, uv=True)
+        for i, (obj, vao) in enumerate(zip(self.scene.objects, self._vaos_for(prog))):
             m = self.scene.object_matrix(obj, frame)
             set_matrix(prog, "model", m)
             normal = np.linalg.inv(m[:3, :3]).T
             set_matrix(prog, "normal_matrix", normal)
+            if self._parts[i]:
+                self._draw_parts(i, obj, prog, vao, textured_prog, tex_vaos, m, normal, instances)
+                continue
             mat = obj.material
             set_uniform(prog, "kd", mat.diffuse)
             set_uniform(prog, "ks", mat.specular)
             set_uniform(prog, "shininess", float(mat.shininess))
             vao.render(instances=instances)
 
+    def _draw_parts(self, i, obj, prog, vao, textured_prog, tex_vaos, m, normal, instances) -> None:
+        for part in self._parts[i]:
+            textured = part.texture is not None and tex_vaos is not None and tex_vaos[i] is not None
+            p, v = (textured_prog, tex_vaos[i]) if textured else (prog, vao)
+            if textured:
+                set_matrix(p, "model", m)
+                set_matrix(p, "normal_matrix", normal)
+                self._textures[i][part.texture].use(UNIT_DIFFUSE_MAP)
+            mat = part.material or obj.material
+            set_uniform(p, "kd", mat.diffuse)
+            set_uniform(p, "ks", mat.specular)
+            set_uniform(p, "shininess", float(mat.shininess))
+            v.render(instances=instances, first=3 * part.first, vertices=3 * part.count)
+
     def release(self):
         for _, vaos in self._vaos.values():
             for vao in vaos:
-                vao.release()
+                if vao is not None:
+                    vao.release()
         self._vaos.clear()
+        for uvb, textures in zip(getattr(self, "_uv_buffers", []), getattr(self, "_textures", [])):
+            if uvb is not None:
+                uvb.release()
+            for tex in textures:
+                tex.release()
+        self._uv_buffers, self._textures = [], []
         for vbo, ibo in self._buffers:
             vbo.release()
             ibo.release()
         self._buffers = []
+
+
+def _texture(ctx, image: np.ndarray):
+    """An (H, W, 4) uint8 image (rows top-down) as a mipmapped, repeating RGBA8 texture
+    (GL's t = 0 is the bottom row, as mesh files' UVs expect)."""
+    h, w = image.shape[:2]
+    tex = ctx.texture((w, h), 4, np.ascontiguousarray(image[::-1]).tobytes())
+    tex.build_mipmaps()
+    tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+    return tex
