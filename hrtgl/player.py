@@ -497,7 +497,7 @@ class Player:
 
     def _update_title(self) -> None:
         if self.window:
-            self.glfw.set_window_title(self.window, f"hrtgl {self.scene.name} | {self.fps:.2f} fps | "
+            self.glfw.set_window_title(self.window, f"hrtgl {self.scene.name} | {self.fps:.3g} fps | "
                                                     + self.status_text())
 
     def overlay_text(self) -> str:
@@ -578,7 +578,7 @@ class Player:
             return "player: no frames shown"
         rest = ms[1:] or ms   # the first frame compiles shaders and allocates
         mean = sum(rest) / len(rest)
-        return (f"player: {len(ms)} frames; frame time {mean:.1f} ms = {1000.0 / mean:.2f} fps "
+        return (f"player: {len(ms)} frames; frame time {mean:.1f} ms = {1000.0 / mean:.3g} fps "
                 f"(mean over frames 2..{len(ms)}; the first took {ms[0]:.1f} ms)")
 
     # ----------------------------------------------------------------- teardown
