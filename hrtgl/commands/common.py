@@ -53,6 +53,9 @@ def add_scene_args(p, methods=True) -> None:
     p.add_argument("--viewing-angle", type=finite_float, metavar="DEG", help="viewing angle in degrees")
     p.add_argument("--fill", choices=("linear", "background"), default="linear",
                    help="hole fill: seed Eq. 5 interpolation, or depth-aware (prefer background)")
+    p.add_argument("--fit", action="store_true",
+                   help="zero-parallax plane at the scene's centre, scene scaled into the display's comfortable "
+                        "depth range (at most 1 view pixel between neighbouring views)")
 
 
 def refs_arg(text: str):
@@ -88,6 +91,13 @@ def load_inputs(args):
     from ..scene import load_scene
     scene = load_scene(args.scene)
     display = load_display(args.display)
+    if getattr(args, "fit", False):
+        import sys
+        from ..fit import fit_scene
+        refs = args.refs if isinstance(args.refs, int) else None
+        scene, fit = fit_scene(scene, display, views=args.views, refs=refs, view_size=args.view_size,
+                               viewing_angle=args.viewing_angle, zero_parallax=args.zero_parallax)
+        print(f"hrtgl: {fit.describe()}", file=sys.stderr)
     return scene, display
 
 
