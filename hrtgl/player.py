@@ -194,7 +194,7 @@ class Player:
 
     def __init__(self, scene, display, *, method: str = "hrt", fill: str = "linear", monitor=None,
                  windowed: bool = False, frames: int | None = None, record=None, screenshots=".",
-                 say=None, **rig_overrides):
+                 say=None, source=None, **rig_overrides):
         if method not in REGISTRY:
             raise HrtglError(f"method '{method}': must be one of {', '.join(REGISTRY)}")
         self.scene = scene
@@ -224,7 +224,8 @@ class Player:
         self._glfw_up = False
         try:
             self._open(monitor, windowed)
-            self.renderer = Renderer(scene, display, self.start_rig, method=method, fill=fill, ctx=self.ctx)
+            self.renderer = (source(self.ctx) if source is not None else   # e.g. hrtgl.quilts.QuiltPlayback
+                             Renderer(scene, display, self.start_rig, method=method, fill=fill, ctx=self.ctx))
             self.overlay = Overlay(self.ctx, self.renderer.programs)
         except BaseException:
             self.close()

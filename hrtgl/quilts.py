@@ -276,6 +276,12 @@ class QuiltPlayback:
         self.timings: dict[str, float] = {}
         self._shown = None
         self.quilts = QuiltInterleaver(ctx, display)
+        self.programs = self.quilts.programs   # the player's overlay shares them
+
+    @property
+    def renderer_string(self) -> str:
+        from .context import renderer_string
+        return renderer_string(self.ctx)
 
     def render_to(self, framebuffer, frame: int = 0, method=None) -> None:
         import time

@@ -161,3 +161,24 @@ def test_render_quilt_then_interleave_cli(tmp_path):
     bad.write_bytes(b"not a png")
     res = run_cli("interleave", bad, "--display", "test-small", cwd=tmp_path)
     assert res.returncode == 2 and "cannot decode the quilt image" in res.stderr
+
+
+def test_play_quilts_in_a_window(tmp_path, small_display):
+    """hrtgl play --quilts under Xvfb: the panels it shows (--record) are the quilts interleaved,
+    frame after frame, looping."""
+    from test_player import x_env, xvfb
+    rng = np.random.default_rng(4)
+    seqs = [rng.integers(0, 256, (8, 24, 32, 3), dtype=np.uint8) for _ in range(3)]
+    (tmp_path / "q").mkdir()
+    for i, views in enumerate(seqs):
+        Image.fromarray(make_quilt(views, 4, 2)).save(tmp_path / "q" / f"clip_{i:04d}_qs4x2a1.3333.png")
+    with xvfb(640, 480) as display:
+        res = subprocess.run([sys.executable, "-m", "hrtgl", "play", "--quilts", tmp_path / "q", "--display",
+                              "test-small", "--windowed", "--frames", "4", "--record", tmp_path / "rec"],
+                             env=x_env(display), capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert res.returncode == 0, res.stderr + res.stdout
+    for frame in range(4):
+        shown = np.asarray(Image.open(tmp_path / "rec" / f"panel_{frame:04d}.png"))
+        assert np.array_equal(shown, interleave_reference(small_display, seqs[frame % 3])), frame
+    bad = run_cli("play", SCENES / "knot.toml", "--quilts", tmp_path / "q", cwd=tmp_path)
+    assert bad.returncode == 2 and "not both" in bad.stderr

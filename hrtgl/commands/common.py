@@ -40,8 +40,8 @@ def finite_float(text: str) -> float:
     return value
 
 
-def add_scene_args(p, methods=True) -> None:
-    p.add_argument("scene", help="scene TOML file")
+def add_scene_args(p, methods=True, scene_optional=False) -> None:
+    p.add_argument("scene", nargs="?" if scene_optional else None, help="scene TOML file")
     p.add_argument("--display", default="seed-8k", metavar="PROFILE",
                    help="display profile: built-in name (seed-8k, test-small) or TOML path (default seed-8k)")
     p.add_argument("--views", type=positive_int, metavar="N", help="number of views (default: display's)")

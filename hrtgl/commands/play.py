@@ -13,7 +13,10 @@ def add_parser(sub):
                        description="Show the interleaved panel, rendered straight into a fullscreen window on "
                                    "the display's monitor, and change d_h, the viewing angle, N, M, the "
                                    "method, the fill and the camera live from the keyboard (H lists the keys).")
-    add_scene_args(p)
+    add_scene_args(p, scene_optional=True)
+    p.add_argument("--quilts", metavar="DIR",
+                   help="instead of a scene: play the quilts in DIR (<name>_qs{cols}x{rows}a{aspect}.png, in name "
+                        "order, looping), interleaved live for the display")
     p.add_argument("--monitor", metavar="NAME_OR_INDEX",
                    help="monitor by index or name (default: the one whose current mode is the panel's "
                         "resolution, else the primary)")
@@ -42,6 +45,10 @@ def run(args) -> int:
     from ..player import Player
     if args.method not in REGISTRY:
         raise HrtglError(f"--method {args.method}: must be one of {', '.join(REGISTRY)}")
+    if args.quilts is not None:
+        return play_quilts(args)
+    if args.scene is None:
+        raise HrtglError("give a SCENE to play, or --quilts DIR")
     scene, display = load_inputs(args)
     record = check_record(Path(args.record), args.frames, args.force) if args.record else None
     shots = Path(args.screenshots)
@@ -50,4 +57,26 @@ def run(args) -> int:
     with Player(scene, display, method=args.method, fill=args.fill, monitor=args.monitor,
                 windowed=args.windowed, frames=args.frames, record=record, screenshots=shots,
                 **rig_overrides(args)) as player:
+        return player.run()
+
+
+def play_quilts(args) -> int:
+    """``--quilts DIR``: the player's window and keys, frames from hrtgl.quilts.QuiltPlayback."""
+    from ..display import load_display
+    from ..player import Player
+    from ..quilts import QuiltPlayback, QuiltSequence
+    if args.scene is not None:
+        raise HrtglError(f"give a SCENE or --quilts DIR, not both (got {args.scene} and --quilts {args.quilts})")
+    for flag in ("refs", "view_size", "zero_parallax", "viewing_angle", "fit"):
+        if getattr(args, flag, None):
+            raise HrtglError(f"--{flag.replace('_', '-')}: not with --quilts (the quilts fix the views)")
+    display = load_display(args.display)
+    sequence = QuiltSequence(args.quilts, views=args.views)
+    scene = sequence.scene()
+    record = check_record(Path(args.record), args.frames, args.force) if args.record else None
+    shots = Path(args.screenshots)
+    if not shots.is_dir():
+        raise HrtglError(f"--screenshots {shots}: not a folder")
+    with Player(scene, display, monitor=args.monitor, windowed=args.windowed, frames=args.frames, record=record,
+                screenshots=shots, source=lambda ctx: QuiltPlayback(ctx, display, sequence, scene)) as player:
         return player.run()
