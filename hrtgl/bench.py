@@ -909,6 +909,9 @@ def draw_charts(data: dict, out: Path) -> list[Path]:
             ax.plot([x(r) for r in sel], [r[y] for r in sel], "o-", color=COLORS.get(method), label=method.upper())
         if logy:
             ax.set_yscale("log")
+        if all(isinstance(x(r), int) for r in recs):
+            from matplotlib.ticker import MaxNLocator
+            ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.set_xlabel(xlabel)
         ax.set_ylabel(ylabel)
         ax.set_title(title)
