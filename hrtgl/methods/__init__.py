@@ -38,3 +38,4 @@ class Method:
 
 from . import ecvir, hrt  # noqa: E402,F401  (registration)
 from . import dibr  # noqa: E402,F401
+from . import brt  # noqa: E402,F401

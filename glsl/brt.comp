@@ -1,0 +1,202 @@
+#version 430
+// BRT, backward ray tracing (the seed's Table 3 baseline): one primary ray per sample,
+// nearest hit through per-object BVHs (hrtgl/bvh.py), shaded with the shared Blinn-Phong.
+//
+// BRT_MODE == BRT_PANEL: one invocation per panel pixel; each of its three subpixels finds
+//   its view (Eq. 11, common_interleave.glsl) and the view pixel it samples, and traces
+//   that view camera's ray through the pixel centre: the panel ECVIR's views would give.
+// BRT_MODE == BRT_VIEWS: every pixel of every view (evaluation against ECVIR).
+// BRT_MODE == BRT_RAYS: rays from a buffer, hits to a buffer (tests of the traversal).
+//
+// Each object's BVH is in object space: the world ray is carried into it by the inverse
+// model matrix, without normalizing, so the ray parameter t is the same in every object
+// and, for camera rays whose direction has a forward component of 1, it is the view
+// depth: hits are kept in [near, far] like the rasterizer's clipping.
+layout(local_size_x = WG_X, local_size_y = WG_Y, local_size_z = 1) in;
+
+#include "common_camera.glsl"
+#include "common_shading.glsl"
+#if BRT_MODE == BRT_PANEL
+#include "common_interleave.glsl"
+#endif
+
+struct Node {
+    vec4 lo;    // xyz: bounds; w: first child (inner) or first triangle (leaf), int bits
+    vec4 hi;    // xyz: bounds; w: triangle count (0 = inner node), int bits
+};
+struct Object {
+    mat4 to_object;       // world -> object
+    mat4 normal_matrix;   // object normal -> world normal (upper 3x3)
+    vec4 kd;
+    vec4 ks;              // w: shininess
+    ivec4 info;           // x: root node, y: 1 if the model matrix mirrors (det < 0)
+};
+// Measured on llvmpipe, where a divergent storage-buffer load is a per-lane loop: RGBA32F
+// texel fetches were ~10 % slower in all, uniform blocks ~25 % faster but capped at 64 KiB.
+layout(std430, binding = BVH_NODE_BUFFER) readonly buffer Nodes { Node nodes[]; };
+layout(std430, binding = BVH_TRIANGLE_BUFFER) readonly buffer Triangles { vec4 triangles[]; };  // v0, e1, e2
+layout(std430, binding = BVH_NORMAL_BUFFER) readonly buffer Normals { vec4 normals[]; };        // n0, n1, n2
+vec4 node_lo(int i) { return nodes[i].lo; }
+vec4 node_hi(int i) { return nodes[i].hi; }
+vec4 triangle(int i) { return triangles[i]; }
+vec4 normal_at(int i) { return normals[i]; }
+layout(std430, binding = BRT_OBJECT_BUFFER) readonly buffer Objects { Object objects[]; };
+
+const float MISS = 3.0e38;   // box_entry of a box the ray misses
+
+uniform vec3 background;
+uniform ivec2 view_size;
+uniform ivec3 origin;     // first invocation of this dispatch (work is split into chunks)
+
+struct Hit {
+    float t;
+    int tri;      // leaf slot in the triangle buffers, -1: nothing hit
+    int obj;
+    vec2 uv;      // barycentric weights of vertices 1 and 2
+    bool front;   // the ray sees the side a rasterizer calls front-facing
+};
+
+// Entry distance of the ray into a box, or a miss (> t_far).
+float box_entry(vec3 lo, vec3 hi, vec3 o, vec3 inv, float t_near, float t_far) {
+    vec3 t0 = (lo - o) * inv;
+    vec3 t1 = (hi - o) * inv;
+    vec3 tmin = min(t0, t1);
+    vec3 tmax = max(t0, t1);
+    float tn = max(max(tmin.x, tmin.y), max(tmin.z, t_near));
+    float tf = min(min(tmax.x, tmax.y), min(tmax.z, t_far));
+    return tn <= tf ? tn : MISS;
+}
+
+// Moller-Trumbore, both sides; the barycentric bounds get a relative slack so that rays
+// through a shared edge cannot fall between its two triangles.
+void hit_triangle(int slot, vec3 o, vec3 d, bool mirrored, int obj, inout Hit hit) {
+    vec3 v0 = triangle(3 * slot).xyz;
+    vec3 e1 = triangle(3 * slot + 1).xyz;
+    vec3 e2 = triangle(3 * slot + 2).xyz;
+    vec3 pv = cross(d, e2);
+    float det = dot(e1, pv);
+    float inv_det = 1.0 / det;
+    vec3 tv = o - v0;
+    float u = dot(tv, pv) * inv_det;
+    vec3 qv = cross(tv, e1);
+    float v = dot(d, qv) * inv_det;
+    float t = dot(e2, qv) * inv_det;
+    if (det != 0.0 && u >= -BARY_SLACK && v >= -BARY_SLACK && u + v <= 1.0 + BARY_SLACK
+            && t >= near_plane && t < hit.t) {
+        hit.t = t;
+        hit.tri = slot;
+        hit.obj = obj;
+        hit.uv = vec2(u, v);
+        // det = -dot(d, e1 x e2): positive when the ray meets the counter-clockwise side,
+        // which a mirroring model matrix turns clockwise on screen
+        hit.front = (det > 0.0) != mirrored;
+    }
+}
+
+void trace_object(int obj, vec3 o_world, vec3 d_world, inout Hit hit) {
+    mat4 m = objects[obj].to_object;
+    vec3 o = (m * vec4(o_world, 1.0)).xyz;
+    vec3 d = mat3(m) * d_world;
+    bool mirrored = objects[obj].info.y != 0;
+    vec3 dd = mix(d, vec3(1e-20), lessThan(abs(d), vec3(1e-20)));   // no 0 * inf in the slab test
+    vec3 inv = 1.0 / dd;
+    int node = objects[obj].info.x;
+    if (box_entry(node_lo(node).xyz, node_hi(node).xyz, o, inv, near_plane, hit.t) == MISS) return;
+    int stack[STACK_DEPTH];
+    int sp = 0;
+    // while-while: descend inner nodes until a leaf (lanes of one SIMD group do this together),
+    // then test that leaf's triangles, so the leaf code is not in every step of the descent
+    while (node >= 0) {
+        int first = floatBitsToInt(node_lo(node).w);
+        int count = floatBitsToInt(node_hi(node).w);
+        while (count == 0) {
+            float ta = box_entry(node_lo(first).xyz, node_hi(first).xyz, o, inv, near_plane, hit.t);
+            float tb = box_entry(node_lo(first + 1).xyz, node_hi(first + 1).xyz, o, inv, near_plane, hit.t);
+            if (ta == MISS && tb == MISS) {
+                node = sp == 0 ? -1 : stack[--sp];
+            } else if (tb == MISS) {
+                node = first;
+            } else if (ta == MISS) {
+                node = first + 1;
+            } else {
+                bool a_first = ta <= tb;
+                stack[sp++] = a_first ? first + 1 : first;
+                node = a_first ? first : first + 1;
+            }
+            if (node < 0) break;
+            first = floatBitsToInt(node_lo(node).w);
+            count = floatBitsToInt(node_hi(node).w);
+        }
+        if (node < 0) break;
+        for (int i = 0; i < BVH_MAX_LEAF; ++i) {
+            if (i < count) hit_triangle(first + i, o, d, mirrored, obj, hit);
+        }
+        node = sp == 0 ? -1 : stack[--sp];
+    }
+}
+
+Hit trace(vec3 o, vec3 d) {
+    Hit hit;
+    hit.t = far_plane;
+    hit.tri = -1;
+    hit.obj = -1;
+    hit.uv = vec2(0.0);
+    hit.front = true;
+    for (int i = 0; i < OBJECT_COUNT; ++i) trace_object(i, o, d, hit);
+    return hit;
+}
+
+// The colour a rasterizer would give pixel px of view n (forward.frag's shading).
+vec3 shade_pixel(int n, ivec2 px) {
+    vec3 eye = view_eye(n);
+    // direction to the pixel centre's point at view depth 1: t is the view depth
+    vec3 d = view_point(vec3(0.0), n, vec2(px) + 0.5, vec2(view_size), 1.0);
+    Hit hit = trace(eye, d);
+    if (hit.tri < 0) return background;
+    Object ob = objects[hit.obj];
+    float w0 = 1.0 - hit.uv.x - hit.uv.y;
+    vec3 n_obj = w0 * normal_at(3 * hit.tri).xyz + hit.uv.x * normal_at(3 * hit.tri + 1).xyz
+               + hit.uv.y * normal_at(3 * hit.tri + 2).xyz;
+    vec3 normal = safe_normalize(mat3(ob.normal_matrix) * n_obj, vec3(0.0, 1.0, 0.0));
+    normal = hit.front ? normal : -normal;
+    return blinn_phong(eye + d * hit.t, normal, eye, ob.kd.rgb, ob.ks.rgb, ob.ks.w);
+}
+
+#if BRT_MODE == BRT_PANEL
+layout(rgba8, binding = BRT_IMAGE) uniform writeonly image2D panel_image;
+
+void main() {
+    ivec2 panel_px = ivec2(gl_GlobalInvocationID.xy) + origin.xy;
+    if (panel_px.x >= panel_size.x || panel_px.y >= panel_size.y) return;
+    int l = panel_size.y - 1 - panel_px.y;   // Eq. 11 counts rows from the top
+    vec3 rgb;
+    for (int i = 0; i < 3; ++i) {
+        int view = subpixel_view(3 * panel_px.x + i, l);
+        rgb[i] = shade_pixel(view, subpixel_source(panel_px, i, view_size))[i];
+    }
+    imageStore(panel_image, panel_px, vec4(rgb, 1.0));
+}
+
+#elif BRT_MODE == BRT_VIEWS
+layout(rgba8, binding = BRT_IMAGE) uniform writeonly image2DArray view_image;
+
+void main() {
+    ivec3 g = ivec3(gl_GlobalInvocationID) + origin;
+    if (g.x >= view_size.x || g.y >= view_size.y) return;
+    imageStore(view_image, g, vec4(shade_pixel(g.z, g.xy), 1.0));
+}
+
+#elif BRT_MODE == BRT_RAYS
+struct Ray { vec4 o; vec4 d; };
+struct RayHit { float t; int obj; int tri; int front; };
+layout(std430, binding = BRT_RAY_BUFFER) readonly buffer Rays { Ray rays[]; };
+layout(std430, binding = BRT_HIT_BUFFER) writeonly buffer Hits { RayHit hits[]; };
+uniform int ray_count;
+
+void main() {
+    int i = int(gl_GlobalInvocationID.x) + origin.x;
+    if (i >= ray_count) return;
+    Hit hit = trace(rays[i].o.xyz, rays[i].d.xyz);
+    hits[i] = RayHit(hit.tri < 0 ? -1.0 : hit.t, hit.obj, hit.tri, hit.front ? 1 : 0);
+}
+#endif

@@ -1,0 +1,257 @@
+"""Bounding volume hierarchies on the CPU (numpy), for BRT's ray tracing (glsl/brt.comp).
+
+One BVH per scene object, in object space, built once per scene: the turntable
+moves objects by affine transforms, so a ray is carried into each object's space
+instead of rebuilding the hierarchy every frame (an affine map keeps the ray
+parameter t, so hits of different objects compare directly).
+
+The build is level-synchronous and vectorized: every node of one tree level is
+split in the same few numpy passes, and the triangles are partitioned with
+prefix sums (stable, so each node's triangles stay in Morton order), so 1.5 M
+triangles take seconds, not minutes. Nodes of more than SAH_MIN triangles split
+by binned SAH (surface area heuristic) evaluated on a sample of their
+triangles; smaller ones at the highest differing bit of their Morton codes
+(LBVH). Nodes that cannot be split that way, or that would make the tree
+deeper than ``max_depth``, split at their median instead, so the depth (and the
+shader's traversal stack) is bounded.
+
+Layout (what the shader reads): node i has bounds ``lo[i]``, ``hi[i]`` and
+``count[i]``; an inner node (count 0) has its two children at ``first[i]`` and
+``first[i] + 1``; a leaf has ``count[i]`` triangles starting at ``first[i]`` in
+``order`` (the mesh's triangle index of each leaf slot).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import HrtglError
+
+BINS = 16            # SAH candidate planes per axis: BINS - 1
+MAX_LEAF = 4         # a node with at most this many triangles becomes a leaf
+SAH_MIN = 512        # nodes with more triangles split by binned SAH; smaller ones by Morton order
+SAH_SAMPLES = 256    # triangles per node the SAH evaluates
+MAX_DEPTH = 48       # root at depth 0; the shader's stack holds one entry per level
+
+
+@dataclass(frozen=True)
+class BVH:
+    """A binary BVH over ``len(order)`` triangles (see the module docstring for the layout)."""
+    lo: np.ndarray       # (nodes, 3) float32 node bounds
+    hi: np.ndarray       # (nodes, 3) float32
+    first: np.ndarray    # (nodes,) int64: first child (inner) or first leaf slot (leaf)
+    count: np.ndarray    # (nodes,) int64: 0 for an inner node, else the leaf's triangle count
+    order: np.ndarray    # (triangles,) int64: mesh triangle of each leaf slot
+    depth: int           # deepest node's depth (root 0)
+
+    @property
+    def nodes(self) -> int:
+        return len(self.count)
+
+    @property
+    def leaves(self) -> int:
+        return int(np.count_nonzero(self.count))
+
+
+def _surface(extent: np.ndarray) -> np.ndarray:
+    """Half the surface area of boxes with the given extents (..., 3); empty boxes count 0."""
+    e = np.maximum(extent, 0.0)
+    return e[..., 0] * e[..., 1] + e[..., 1] * e[..., 2] + e[..., 2] * e[..., 0]
+
+
+def _bin_bounds(bins, b_count, elem_lo, elem_hi):
+    """Bounds of the triangles in each (node, axis, bin): (k, 3, BINS, 3) lo and hi, empty
+    bins +inf / -inf. One masked segment reduction per (axis, bin): ufunc.at would be
+    simpler but runs ~10x slower."""
+    k = len(b_count)
+    b_lo = np.full((k, 3, BINS, 3), np.inf)
+    b_hi = np.full((k, 3, BINS, 3), -np.inf)
+    both = np.concatenate([elem_lo, elem_hi], axis=1)
+    for a in range(3):
+        for b in range(BINS):
+            sel = np.flatnonzero(bins[:, a] == b)
+            if len(sel) == 0:
+                continue
+            cnt = b_count[:, a, b]
+            nz = cnt > 0
+            starts = (np.cumsum(cnt) - cnt)[nz]
+            vals = both[sel]
+            b_lo[nz, a, b] = np.minimum.reduceat(vals[:, :3], starts)
+            b_hi[nz, a, b] = np.maximum.reduceat(vals[:, 3:], starts)
+    return b_lo, b_hi
+
+
+def _morton(points: np.ndarray) -> np.ndarray:
+    """30-bit Morton codes (10 bits per axis) of points, quantized in their bounding box."""
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    span = np.where(hi > lo, hi - lo, 1.0)
+    q = np.clip(((points - lo) / span * 1024.0).astype(np.int64), 0, 1023)
+    code = np.zeros(len(points), dtype=np.int64)
+    for bit in range(10):
+        for a in range(3):
+            code |= ((q[:, a] >> bit) & 1) << (3 * bit + 2 - a)
+    return code
+
+
+def _sah_splits(c, seg, offsets, cmin, scale, tri_lo, tri_hi):
+    """Best binned-SAH split (axis, bin) of each node from its sampled triangles: the
+    left side takes bins 0..bin. bin -1: no plane separates the sampled centroids."""
+    k = len(offsets)
+    # the same float64 arithmetic as _sah_partition's, so samples bin as they will be split
+    bins = np.clip(((c.astype(np.float64) - cmin[seg]) * scale[seg]).astype(np.int64), 0, BINS - 1)
+    axis_key = (seg[:, None] * 3 + np.arange(3)) * BINS + bins
+    b_count = np.bincount(axis_key.ravel(), minlength=k * 3 * BINS).reshape(k, 3, BINS)
+    b_lo, b_hi = _bin_bounds(bins, b_count, tri_lo, tri_hi)
+    # left side = bins 0..i, right side = bins i+1..BINS-1, for split i = 0..BINS-2
+    l_cnt = np.cumsum(b_count, axis=2)[:, :, :-1]
+    r_cnt = np.cumsum(b_count[:, :, ::-1], axis=2)[:, :, ::-1][:, :, 1:]
+    l_area = _surface(np.maximum.accumulate(b_hi, axis=2) - np.minimum.accumulate(b_lo, axis=2))[:, :, :-1]
+    r_area = _surface(np.maximum.accumulate(b_hi[:, :, ::-1], axis=2)
+                      - np.minimum.accumulate(b_lo[:, :, ::-1], axis=2))[:, :, ::-1][:, :, 1:]
+    cost = np.where((l_cnt > 0) & (r_cnt > 0), l_area * l_cnt + r_area * r_cnt, np.inf).reshape(k, -1)
+    best = np.argmin(cost, axis=1)
+    ok = np.isfinite(cost[np.arange(k), best])
+    return np.where(ok, best // (BINS - 1), 0), np.where(ok, best % (BINS - 1), -1)
+
+
+def build(positions: np.ndarray, indices: np.ndarray, *, max_depth: int = MAX_DEPTH) -> BVH:
+    """BVH of a triangle mesh: positions (V, 3), rounded to float32 like the GPU's copy (the
+    node bounds are exact for those), indices (F, 3). Binned SAH (on at most
+    SAH_SAMPLES triangles per node) for nodes of more than SAH_MIN triangles; below that,
+    the spatial median of the Morton order (LBVH)."""
+    positions = np.asarray(positions, dtype=np.float32)
+    indices = np.asarray(indices, dtype=np.int64)
+    n = len(indices)
+    if n == 0:
+        raise HrtglError("BVH: the mesh has no triangles")
+    if max_depth < 1 or (1 << max_depth) * MAX_LEAF < n:
+        raise HrtglError(f"BVH: max_depth = {max_depth} cannot hold {n} triangles "
+                         f"(needs at least {math.ceil(math.log2(n / MAX_LEAF))})")
+    p0, p1, p2 = positions[indices[:, 0]], positions[indices[:, 1]], positions[indices[:, 2]]
+    t_lo = np.minimum(np.minimum(p0, p1), p2)    # float32 like the vertices: the bounds are exact
+    t_hi = np.maximum(np.maximum(p0, p1), p2)
+    del p0, p1, p2
+    t_cen = 0.5 * (t_lo + t_hi)
+    t_code = _morton(t_cen.astype(np.float64))
+
+    cap = 2 * n                                  # a binary tree over n leaves has < 2n nodes
+    lo = np.zeros((cap, 3), dtype=np.float32)
+    hi = np.zeros((cap, 3), dtype=np.float32)
+    first = np.zeros(cap, dtype=np.int64)
+    count = np.zeros(cap, dtype=np.int64)
+    order = np.empty(n, dtype=np.int64)
+
+    # The active triangles (those of the frontier's nodes, the nodes the previous level
+    # made), segment after segment, each segment sorted by Morton code: every partition
+    # below is stable, so segments stay sorted.
+    # a_box: (m, 6) float32 bounds (lo, hi); a_ids: (m, 2) int64 (triangle, Morton code).
+    srt = np.argsort(t_code, kind="stable")
+    a_box = np.concatenate([t_lo, t_hi], axis=1)[srt]
+    a_ids = np.stack([srt, t_code[srt]], axis=1)
+    del t_lo, t_hi, t_cen, t_code, srt
+    f_id = np.array([0])
+    f_start = np.array([0])                      # where each frontier segment lands in `order`
+    f_count = np.array([n])
+    used = 1
+    depth = 0
+    while True:
+        k = len(f_id)
+        offsets = np.cumsum(f_count) - f_count
+        seg = np.repeat(np.arange(k), f_count)
+        rank = np.arange(len(seg)) - offsets[seg]
+        a_tri, a_code = a_ids[:, 0], a_ids[:, 1]
+        a_lo, a_hi = a_box[:, :3], a_box[:, 3:]
+        lo[f_id] = np.minimum.reduceat(a_lo, offsets)
+        hi[f_id] = np.maximum.reduceat(a_hi, offsets)
+
+        leaf = f_count <= MAX_LEAF
+        e_leaf = leaf[seg]
+        order[(f_start[seg] + rank)[e_leaf]] = a_tri[e_leaf]
+        first[f_id[leaf]] = f_start[leaf]
+        count[f_id[leaf]] = f_count[leaf]
+        inner = ~leaf
+        if not inner.any():
+            break
+
+        half = f_count // 2
+        goes_left = rank < half[seg]             # the median, unless a better split is found below
+        big = inner & (f_count > SAH_MIN)
+        if big.any():
+            goes_left = _sah_partition(big, seg, rank, offsets, f_count, a_box, goes_left)
+        small = inner & ~big
+        if small.any():
+            # LBVH: split where the highest bit in which a segment's first and last codes differ turns on
+            key = (seg << 31) | a_code           # sorted: segments in order, codes sorted inside
+            c0 = a_code[offsets]
+            c1 = a_code[offsets + f_count - 1]
+            diff = c0 ^ c1
+            h = np.frexp(np.maximum(diff, 1).astype(np.float64))[1] - 1
+            target = (np.arange(k) << 31) | ((c1 >> h) << h)
+            m_left = np.where(diff > 0, np.searchsorted(key, target, side="left") - offsets, half)
+            goes_left = np.where(small[seg], rank < m_left[seg], goes_left)
+        # keep the depth bounded: a node too deep for lopsided splits halves instead
+        need = np.ceil(np.log2(f_count / MAX_LEAF)).astype(np.int64)
+        halve = (depth + need >= max_depth)[seg]
+        goes_left = np.where(halve, rank < half[seg], goes_left)
+
+        n_left = np.add.reduceat(goes_left.astype(np.int64), offsets)
+        bad = inner & ((n_left == 0) | (n_left == f_count))      # cannot happen; never leave a child empty
+        if bad.any():
+            goes_left = np.where(bad[seg], rank < half[seg], goes_left)
+            n_left = np.add.reduceat(goes_left.astype(np.int64), offsets)
+        # stable partition of each inner segment by prefix sums; leaves' triangles drop out
+        cum_left = np.cumsum(goes_left) - goes_left                 # lefts before each element
+        left_rank = cum_left - cum_left[offsets][seg]
+        local = np.where(goes_left, left_rank, n_left[seg] + rank - left_rank)
+        kept = np.where(inner, f_count, 0)
+        keep = ~e_leaf
+        dest = ((np.cumsum(kept) - kept)[seg] + local)[keep]
+        perm = np.empty(int(kept.sum()), dtype=np.int64)
+        perm[dest] = np.flatnonzero(keep)            # one 1-D scatter, then row gathers (faster)
+        a_box = np.take(a_box, perm, axis=0)
+        a_ids = np.take(a_ids, perm, axis=0)
+
+        ids = f_id[inner]
+        child = used + 2 * np.arange(len(ids))
+        used += 2 * len(ids)
+        first[ids] = child
+        nl = n_left[inner]
+        st = f_start[inner]
+        # children interleaved (left, right, left, ...): segments stay in order
+        f_id = np.stack([child, child + 1], axis=1).ravel()
+        f_start = np.stack([st, st + nl], axis=1).ravel()
+        f_count = np.stack([nl, f_count[inner] - nl], axis=1).ravel()
+        depth += 1
+    return BVH(lo=lo[:used], hi=hi[:used], first=first[:used], count=count[:used], order=order, depth=depth)
+
+
+def _sah_partition(big, seg, rank, offsets, counts, box, goes_left):
+    """goes_left with the binned-SAH split of every ``big`` node (chosen on at most
+    SAH_SAMPLES of its triangles, evenly spread over its Morton order)."""
+    e_big = big[seg]
+    stride = np.maximum(1, -(-counts // SAH_SAMPLES))
+    sample = np.flatnonzero(e_big & (rank % stride[seg] == 0))
+    remap = np.cumsum(big) - 1
+    s_seg = remap[seg[sample]]
+    s_count = np.bincount(s_seg, minlength=int(big.sum()))
+    s_off = np.cumsum(s_count) - s_count
+    s_box = box[sample]
+    s_cen = 0.5 * (s_box[:, :3] + s_box[:, 3:])
+    # bins span the samples' centroid bounds; the other triangles clip to the end bins
+    cmin = np.minimum.reduceat(s_cen, s_off).astype(np.float64)
+    cmax = np.maximum.reduceat(s_cen, s_off).astype(np.float64)
+    extent = cmax - cmin
+    scale = np.where(extent > 0, BINS / np.where(extent > 0, extent, 1.0), 0.0)
+    axis, split = _sah_splits(s_cen, s_seg, s_off, cmin, scale, s_box[:, :3], s_box[:, 3:])
+    elems = np.flatnonzero(e_big)
+    b_seg = remap[seg[elems]]
+    ax = axis[b_seg]
+    x = (0.5 * (box[elems, ax] + box[elems, ax + 3])).astype(np.float64)
+    bins = np.clip(((x - cmin[b_seg, ax]) * scale[b_seg, ax]).astype(np.int64), 0, BINS - 1)
+    e_split = split[b_seg]
+    out = goes_left.copy()
+    out[elems] = np.where(e_split >= 0, bins <= e_split, goes_left[elems])
+    return out
+

@@ -1,0 +1,240 @@
+"""BRT's stages: the scene's BVHs on the GPU (built once per scene) and the ray-tracing
+compute pass (glsl/brt.comp) that fills the panel, every view, or a buffer of hits.
+
+The constants shared with the shader (bindings, workgroup size, leaf size, stack depth,
+mode numbers) are written here once and reach it as defines.
+"""
+from __future__ import annotations
+
+import math
+
+import moderngl
+import numpy as np
+
+from .. import bvh as bvh_mod
+from ..errors import HrtglError
+from ..gl import release_framebuffer
+from .common import defines, set_camera, set_lights, set_uniform
+
+# shader storage bindings, clear of common.py's (0..5, with room for more)
+BVH_NODE_BUFFER = 8
+BVH_TRIANGLE_BUFFER = 9
+BVH_NORMAL_BUFFER = 10
+BRT_OBJECT_BUFFER = 11
+BRT_RAY_BUFFER = 12
+BRT_HIT_BUFFER = 13
+BRT_IMAGE = 2                 # image unit of the panel / view image
+MODES = {"panel": 0, "views": 1, "rays": 2}
+TRACE_WG = (8, 8)             # a tile of pixels: neighbouring rays walk the same nodes
+RAYS_WG = 64
+BARY_SLACK = 1e-6             # barycentric slack that closes the cracks of shared edges
+BOX_PAD = 1e-6                # node boxes grow by this times the mesh's largest coordinate
+CHUNK = 1 << 20               # invocations per dispatch (a GPU watchdog never sees a minutes-long one)
+OBJECT_FLOATS = 44            # std430 Object: 2 mat4, 2 vec4, ivec4
+
+
+class SceneBVH:
+    """Every object's BVH in object space, concatenated in three storage buffers (nodes,
+    triangles as v0/e1/e2, vertex normals per triangle), plus the per-frame object buffer.
+    Built once per scene: the turntable only changes the object buffer."""
+
+    def __init__(self, ctx, scene, meshes):
+        self.ctx = ctx
+        self.scene = scene
+        node_parts, tri_parts, normal_parts = [], [], []
+        self.roots, self.slot_base, self.orders = [], [], []
+        self.depth = 0
+        nodes = slots = 0
+        for obj, mesh in zip(scene.objects, meshes):
+            b = bvh_mod.build(mesh.positions, mesh.indices)
+            pos = mesh.positions.astype(np.float32)
+            idx = mesh.indices[b.order].astype(np.int64)
+            pad = np.float32(BOX_PAD * max(1.0, float(np.abs(pos).max())))
+            rec = np.zeros((b.nodes, 8), dtype=np.float32)
+            rec[:, 0:3] = b.lo - pad
+            rec[:, 4:7] = b.hi + pad
+            first = np.where(b.count > 0, b.first + slots, b.first + nodes).astype(np.int32)
+            rec[:, 3] = first.view(np.float32)
+            rec[:, 7] = b.count.astype(np.int32).view(np.float32)
+            node_parts.append(rec)
+            v0, v1, v2 = pos[idx[:, 0]], pos[idx[:, 1]], pos[idx[:, 2]]
+            tris = np.zeros((len(idx), 3, 4), dtype=np.float32)
+            tris[:, 0, :3], tris[:, 1, :3], tris[:, 2, :3] = v0, v1 - v0, v2 - v0
+            tri_parts.append(tris)
+            nrm = np.zeros((len(idx), 3, 4), dtype=np.float32)
+            for k in range(3):
+                nrm[:, k, :3] = mesh.normals[idx[:, k]]
+            normal_parts.append(nrm)
+            self.roots.append(nodes)
+            self.slot_base.append(slots)
+            self.orders.append(b.order)
+            self.depth = max(self.depth, b.depth)
+            nodes += b.nodes
+            slots += len(idx)
+        self.node_count, self.triangle_count = nodes, slots
+        limit = int(ctx.info.get("GL_MAX_SHADER_STORAGE_BLOCK_SIZE", 1 << 27))
+        arrays = {"nodes": np.concatenate(node_parts), "triangles": np.concatenate(tri_parts),
+                  "normals": np.concatenate(normal_parts)}
+        for name, arr in arrays.items():
+            if arr.nbytes > limit:
+                raise HrtglError(f"scene '{scene.name}': BRT's BVH {name} need {arr.nbytes / 2**20:.0f} MiB, over "
+                                 f"this GL's {limit / 2**20:.0f} MiB storage-block limit ({slots} triangles; "
+                                 f"at most about {limit // 48} triangles)")
+        self.nodes = ctx.buffer(arrays["nodes"].tobytes())
+        self.triangles = ctx.buffer(arrays["triangles"].tobytes())
+        self.normals = ctx.buffer(arrays["normals"].tobytes())
+        self.objects = ctx.buffer(reserve=len(scene.objects) * OBJECT_FLOATS * 4)
+        self.frame = None
+
+    def defines(self) -> dict:
+        return {"BVH_NODE_BUFFER": BVH_NODE_BUFFER, "BVH_TRIANGLE_BUFFER": BVH_TRIANGLE_BUFFER,
+                "BVH_NORMAL_BUFFER": BVH_NORMAL_BUFFER, "BRT_OBJECT_BUFFER": BRT_OBJECT_BUFFER,
+                "BRT_RAY_BUFFER": BRT_RAY_BUFFER, "BRT_HIT_BUFFER": BRT_HIT_BUFFER, "BRT_IMAGE": BRT_IMAGE,
+                "BRT_PANEL": MODES["panel"], "BRT_VIEWS": MODES["views"], "BRT_RAYS": MODES["rays"],
+                "BVH_MAX_LEAF": bvh_mod.MAX_LEAF, "STACK_DEPTH": max(1, self.depth),
+                "OBJECT_COUNT": len(self.scene.objects), "BARY_SLACK": float(BARY_SLACK)}
+
+    def object_records(self, frame: int) -> np.ndarray:
+        """(objects, OBJECT_FLOATS) float32: the std430 Object records of a frame."""
+        out = np.zeros((len(self.scene.objects), OBJECT_FLOATS), dtype=np.float32)
+        for i, obj in enumerate(self.scene.objects):
+            m = self.scene.object_matrix(obj, frame)
+            normal = np.eye(4)
+            normal[:3, :3] = np.linalg.inv(m[:3, :3]).T
+            out[i, 0:16] = np.linalg.inv(m).T.ravel()      # column-major
+            out[i, 16:32] = normal.T.ravel()
+            mat = obj.material
+            out[i, 32:35] = mat.diffuse
+            out[i, 36:39] = mat.specular
+            out[i, 39] = mat.shininess
+            info = np.array([self.roots[i], int(np.linalg.det(m[:3, :3]) < 0), 0, 0], dtype=np.int32)
+            out[i, 40:44] = info.view(np.float32)
+        return out
+
+    def set_frame(self, frame: int) -> None:
+        """Upload the object transforms of a frame (cheap; only when the frame changes)."""
+        if frame != self.frame:
+            self.objects.write(self.object_records(frame).tobytes())
+            self.frame = frame
+
+    def bind(self) -> None:
+        self.nodes.bind_to_storage_buffer(BVH_NODE_BUFFER)
+        self.triangles.bind_to_storage_buffer(BVH_TRIANGLE_BUFFER)
+        self.normals.bind_to_storage_buffer(BVH_NORMAL_BUFFER)
+        self.objects.bind_to_storage_buffer(BRT_OBJECT_BUFFER)
+
+    def triangle_of_slot(self, obj: np.ndarray, slot: np.ndarray) -> np.ndarray:
+        """Mesh triangle index of global leaf slots (-1 stays -1)."""
+        out = np.full(len(slot), -1, dtype=np.int64)
+        for i, order in enumerate(self.orders):
+            sel = (obj == i) & (slot >= 0)
+            out[sel] = order[slot[sel] - self.slot_base[i]]
+        return out
+
+    def release(self):
+        for name in ("nodes", "triangles", "normals", "objects"):
+            buf = getattr(self, name, None)
+            if buf is not None:
+                buf.release()
+                setattr(self, name, None)
+
+
+class RayTracer:
+    """The BRT compute pass in one mode: 'panel' (into a panel-sized RGBA8 texture, then
+    blitted into the output framebuffer), 'views' (an RGBA8 array, one layer per view) or
+    'rays' (a buffer of rays -> a buffer of hits)."""
+
+    def __init__(self, ctx, programs, bvh: SceneBVH, mode: str, scene_defs: dict, size=None, layers: int = 1):
+        self.ctx = ctx
+        self.programs = programs
+        self.bvh = bvh
+        self.mode = mode
+        wg = (RAYS_WG, 1) if mode == "rays" else TRACE_WG
+        self.wg = wg
+        self.prog = programs.compute("brt.comp", defines(**scene_defs, **bvh.defines(), BRT_MODE=MODES[mode],
+                                                         WG_X=wg[0], WG_Y=wg[1]))
+        self.image = self.fbo = None
+        if mode == "panel":
+            self.image = ctx.texture(size, 4, dtype="f1")
+            self.fbo = ctx.framebuffer(color_attachments=[self.image])
+        elif mode == "views":
+            self.image = ctx.texture_array((size[0], size[1], layers), 4, dtype="f1")
+
+    def _common(self, scene, cams) -> None:
+        self.bvh.bind()
+        set_camera(self.prog, cams)
+        set_lights(self.prog, scene)
+        set_uniform(self.prog, "background", tuple(float(c) for c in scene.background))
+
+    def trace_panel(self, panel_map, scene, cams) -> None:
+        """Trace every panel subpixel into the panel texture."""
+        self._common(scene, cams)
+        panel_map.bind(self.prog, cams.rig.views)
+        self.image.bind_to_image(BRT_IMAGE, read=False, write=True)
+        w, h = panel_map.display.size
+        rows = max(self.wg[1], (CHUNK // w) // self.wg[1] * self.wg[1])
+        for y in range(0, h, rows):
+            set_uniform(self.prog, "origin", (0, y, 0))
+            self.prog.run(math.ceil(w / self.wg[0]), math.ceil(min(rows, h - y) / self.wg[1]), 1)
+        self.ctx.memory_barrier(moderngl.FRAMEBUFFER_BARRIER_BIT | moderngl.TEXTURE_UPDATE_BARRIER_BIT)
+
+    def copy_panel(self, framebuffer) -> None:
+        """Blit the traced panel into ``framebuffer`` (the panel's size)."""
+        self.ctx.copy_framebuffer(framebuffer, self.fbo)
+
+    def trace_views(self, scene, cams) -> None:
+        """Trace every pixel of every view into the view array."""
+        self._common(scene, cams)
+        self.image.bind_to_image(BRT_IMAGE, read=False, write=True)
+        w, h = cams.rig.view_size
+        n = cams.rig.views
+        per = max(1, CHUNK // (w * h))
+        for v in range(0, n, per):
+            set_uniform(self.prog, "origin", (0, 0, v))
+            self.prog.run(math.ceil(w / self.wg[0]), math.ceil(h / self.wg[1]), min(per, n - v))
+        self.ctx.memory_barrier(moderngl.TEXTURE_UPDATE_BARRIER_BIT)
+
+    def read_views(self) -> np.ndarray:
+        """(N, H, W, 3) uint8, rows top-down."""
+        w, h, n = self.image.size
+        data = np.frombuffer(self.image.read(), dtype=np.uint8).reshape(n, h, w, 4)
+        return np.ascontiguousarray(data[:, ::-1, :, :3])
+
+    def trace_rays(self, origins, dirs, t_min: float, t_max: float) -> dict:
+        """Nearest hits of world-space rays (K, 3) with t in [t_min, t_max): t (inf: miss),
+        obj, tri (mesh triangle index), front (bool)."""
+        k = len(origins)
+        rays = np.zeros((k, 2, 4), dtype=np.float32)
+        rays[:, 0, :3], rays[:, 1, :3] = origins, dirs
+        ray_buf = self.ctx.buffer(rays.tobytes())
+        hit_buf = self.ctx.buffer(reserve=k * 16)
+        try:
+            self.bvh.bind()
+            ray_buf.bind_to_storage_buffer(BRT_RAY_BUFFER)
+            hit_buf.bind_to_storage_buffer(BRT_HIT_BUFFER)
+            set_uniform(self.prog, "near_plane", float(t_min))
+            set_uniform(self.prog, "far_plane", float(t_max))
+            set_uniform(self.prog, "ray_count", k)
+            for start in range(0, k, CHUNK):
+                set_uniform(self.prog, "origin", (start, 0, 0))
+                self.prog.run(math.ceil(min(CHUNK, k - start) / self.wg[0]), 1, 1)
+            self.ctx.memory_barrier(moderngl.BUFFER_UPDATE_BARRIER_BIT)
+            raw = np.frombuffer(hit_buf.read(), dtype=np.int32).reshape(k, 4)
+        finally:
+            ray_buf.release()
+            hit_buf.release()
+        t = raw[:, 0].view(np.float32).astype(np.float64)
+        obj, slot = raw[:, 1].astype(np.int64), raw[:, 2].astype(np.int64)
+        return {"t": np.where(slot >= 0, t, np.inf), "obj": obj, "tri": self.bvh.triangle_of_slot(obj, slot),
+                "front": raw[:, 3] != 0}
+
+    def release(self):
+        if self.prog is None:
+            return
+        if self.fbo is not None:
+            release_framebuffer(self.ctx, self.fbo, self.image)
+        elif self.image is not None:
+            self.image.release()
+        self.fbo = self.image = None
+        self.programs.put(self.prog)
+        self.prog = None
