@@ -189,7 +189,10 @@ class Player:
     of the panel's size instead of fullscreen; ``frames``: stop after that many displayed
     frames; ``record``: a folder for every displayed panel (``panel_0000.png`` ...; checked
     by the caller); ``screenshots``: the folder C writes to; ``say``: where messages go.
-    ``rig_overrides`` as for :func:`~hrtgl.cameras.resolve_rig`.
+    ``rig_overrides`` as for :func:`~hrtgl.cameras.resolve_rig`. ``source``: a callable
+    ``ctx -> renderer-like`` used instead of a Renderer on the window's context (e.g.
+    :class:`hrtgl.quilts.QuiltPlayback` for ``--quilts``; it needs ``scene``, ``rig``,
+    ``method``, ``fill``, ``programs``, ``render_to(framebuffer, frame)`` and ``close()``).
     """
 
     def __init__(self, scene, display, *, method: str = "hrt", fill: str = "linear", monitor=None,
