@@ -102,36 +102,41 @@ void trace_object(int obj, vec3 o_world, vec3 d_world, inout Hit hit) {
     vec3 inv = 1.0 / dd;
     int node = objects[obj].info.x;
     if (box_entry(node_lo(node).xyz, node_hi(node).xyz, o, inv, near_plane, hit.t) == MISS) return;
-    int stack[STACK_DEPTH];
+    // The stack holds the (first, count) words of the nodes still to visit, so that a pop
+    // loads nothing: every step of the descent loads exactly the two children's records.
+    ivec2 stack[STACK_DEPTH];
     int sp = 0;
+    ivec2 cur = ivec2(floatBitsToInt(node_lo(node).w), floatBitsToInt(node_hi(node).w));
     // while-while: descend inner nodes until a leaf (lanes of one SIMD group do this together),
     // then test that leaf's triangles, so the leaf code is not in every step of the descent
-    while (node >= 0) {
-        int first = floatBitsToInt(node_lo(node).w);
-        int count = floatBitsToInt(node_hi(node).w);
-        while (count == 0) {
-            float ta = box_entry(node_lo(first).xyz, node_hi(first).xyz, o, inv, near_plane, hit.t);
-            float tb = box_entry(node_lo(first + 1).xyz, node_hi(first + 1).xyz, o, inv, near_plane, hit.t);
+    while (true) {
+        while (cur.y == 0) {
+            int first = cur.x;
+            vec4 a_lo = node_lo(first), a_hi = node_hi(first);
+            vec4 b_lo = node_lo(first + 1), b_hi = node_hi(first + 1);
+            float ta = box_entry(a_lo.xyz, a_hi.xyz, o, inv, near_plane, hit.t);
+            float tb = box_entry(b_lo.xyz, b_hi.xyz, o, inv, near_plane, hit.t);
+            ivec2 a = ivec2(floatBitsToInt(a_lo.w), floatBitsToInt(a_hi.w));
+            ivec2 b = ivec2(floatBitsToInt(b_lo.w), floatBitsToInt(b_hi.w));
             if (ta == MISS && tb == MISS) {
-                node = sp == 0 ? -1 : stack[--sp];
+                if (sp == 0) break;
+                cur = stack[--sp];
             } else if (tb == MISS) {
-                node = first;
+                cur = a;
             } else if (ta == MISS) {
-                node = first + 1;
+                cur = b;
             } else {
                 bool a_first = ta <= tb;
-                stack[sp++] = a_first ? first + 1 : first;
-                node = a_first ? first : first + 1;
+                stack[sp++] = a_first ? b : a;
+                cur = a_first ? a : b;
             }
-            if (node < 0) break;
-            first = floatBitsToInt(node_lo(node).w);
-            count = floatBitsToInt(node_hi(node).w);
         }
-        if (node < 0) break;
+        if (cur.y == 0) break;      // the descent ran out of nodes
         for (int i = 0; i < BVH_MAX_LEAF; ++i) {
-            if (i < count) hit_triangle(first + i, o, d, mirrored, obj, hit);
+            if (i < cur.y) hit_triangle(cur.x + i, o, d, mirrored, obj, hit);
         }
-        node = sp == 0 ? -1 : stack[--sp];
+        if (sp == 0) break;
+        cur = stack[--sp];
     }
 }
 
