@@ -13,6 +13,8 @@ uniform vec3 cam_up;
 uniform vec3 cam_forward;
 uniform float near_plane;
 uniform float far_plane;
+uniform ivec2 ref_size;         // reference views: the target size plus the guard band
+uniform int ref_guard;          // guard band, pixels on each side of a reference view
 
 float view_offset(int n) {
     return (float(n) - 0.5 * float(n_views - 1)) * spacing;

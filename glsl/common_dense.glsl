@@ -41,15 +41,15 @@ DenseLookup dense_lookup(int view, ivec2 px) {
     uint key = texelFetch(dense_keys, ivec3(px, view), 0).r;
     uint link = texelFetch(dense_links, ivec3(px, view), 0).r;
     q.bg = key_depth(key) == DEPTH_MAX;
-    q.a = ivec3(min(int(key_x(key)), view_size.x - 1), px.y, key_ref(key));
+    q.a = ivec3(min(int(key_x(key)), ref_size.x - 1), px.y, key_ref(key));
     float za = ref_z(q.a);
     // sub-pixel position of this pixel's centre in reference A's row
     float shift = (view_offset(view) - view_offset(ref_view[q.a.z])) * (1.0 - zero_parallax / za) * px_per_unit;
-    float delta = (float(px.x) + 0.5 - shift) - (float(q.a.x) + 0.5);
+    float delta = (float(px.x) + 0.5 - shift) - (float(q.a.x - ref_guard) + 0.5);
     bool hole = link != 0u;
     uint key_b = texelFetch(dense_keys, ivec3(px.x + (int(link) >> 16), px.y, view), 0).r;
     int xb = hole ? int(key_x(key_b)) : q.a.x + (delta >= 0.0 ? 1 : -1);
-    q.b = ivec3(clamp(xb, 0, view_size.x - 1), px.y, hole ? key_ref(key_b) : q.a.z);
+    q.b = ivec3(clamp(xb, 0, ref_size.x - 1), px.y, hole ? key_ref(key_b) : q.a.z);
     float db = texelFetch(ref_depth, q.b, 0).r;
     bool b_drawn = db > 0.0;
     float zb = b_drawn ? linear_depth(db, near_plane, far_plane) : far_plane;

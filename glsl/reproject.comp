@@ -25,7 +25,7 @@ uniform float px_per_unit;         // W / w_zpp
 
 void main() {
     ivec3 g = ivec3(gl_GlobalInvocationID);
-    if (g.x >= view_size.x || g.y >= view_size.y) return;
+    if (g.x >= ref_size.x || g.y >= ref_size.y) return;
     float d = texelFetch(ref_depth, g, 0).r;
     bool background = d <= 0.0;
     float z = background ? far_plane : linear_depth(d, near_plane, far_plane);
@@ -33,7 +33,7 @@ void main() {
     float factor = background ? px_per_unit : (1.0 - zero_parallax / z) * px_per_unit;
     uint dbin = background ? DEPTH_MAX : depth_bin(z, near_plane, far_plane);
     float x_ref = view_offset(ref_view[g.z]);
-    float center = float(g.x) + 0.5;
+    float center = float(g.x - ref_guard) + 0.5;   // in target-view pixels
     for (int v = 0; v < N_VIEWS; ++v) {
         float x = floor(center + (view_offset(v) - x_ref) * factor);
         if (!(x >= 0.0 && x < float(view_size.x))) continue;   // also rejects NaN

@@ -138,12 +138,38 @@ def check_rig(rig: Rig, cam: Camera) -> None:
                          f"2 GiB texture limit; at most {most} views at this size")
 
 
+def guard_pixels(rig: Rig, zpp_width: float, nearest_depth: float) -> int:
+    """Guard band (pixels on each side) that lets the references cover their targets.
+
+    Between a target view and the farther of the two references around it, the
+    background (infinitely far) shifts by ``gap * spacing`` in ZPP units and a point
+    at depth z by that times |1 - d_h / z|; a reference only as wide as its targets
+    would miss what shifts in from beyond its edge (the smear or missing occluder at
+    the border of wide-baseline views). Capped at half the view width.
+    """
+    w = rig.view_size[0]
+    if rig.views == 1:
+        return 0
+    refs = np.asarray(rig.ref_views)
+    gap = 0
+    for v in range(rig.views):
+        lo = refs[refs <= v]
+        hi = refs[refs >= v]
+        around = [r for r in (lo.max() if lo.size else None, hi.min() if hi.size else None) if r is not None]
+        gap = max(gap, max(abs(v - r) for r in around))
+    factor = max(1.0, abs(1.0 - rig.zero_parallax / max(nearest_depth, 1e-9)))
+    shift = gap * rig.spacing * factor * w / zpp_width
+    return int(min(math.ceil(shift) + 1, w // 2))
+
+
 class CameraArray:
     """Per-view matrices and eye positions for a centre camera and a rig."""
 
-    def __init__(self, camera: Camera, rig: Rig):
+    def __init__(self, camera: Camera, rig: Rig, guard: int = 0):
+        """``guard``: pixels added on each side of the reference views (see guard_pixels)."""
         self.camera = camera
         self.rig = rig
+        self.guard = int(guard)
         pos = np.asarray(camera.position, dtype=np.float64)
         target = np.asarray(camera.target, dtype=np.float64)
         forward = target - pos
@@ -164,6 +190,12 @@ class CameraArray:
     def zpp_width(self) -> float:
         return 2.0 * self.half_w
 
+    @property
+    def ref_size(self) -> tuple[int, int]:
+        """Size of a reference view: the target size plus the guard band on both sides."""
+        w, h = self.rig.view_size
+        return (w + 2 * self.guard, h)
+
     def eye(self, n: int) -> np.ndarray:
         return self.position + self.offsets[n] * self.right
 
@@ -173,12 +205,14 @@ class CameraArray:
         m = pyrr.matrix44.create_look_at(self.position + shift, self.target + shift, self.up)
         return np.asarray(m, dtype=np.float64).T
 
-    def projection(self, n: int) -> np.ndarray:
-        """Sheared frustum sharing the ZPP window; reversed-Z depth on [0, 1]."""
+    def projection(self, n: int, guard: int = 0) -> np.ndarray:
+        """Sheared frustum sharing the ZPP window; reversed-Z depth on [0, 1]. ``guard``
+        widens the window by that many pixels on each side (same pixel size)."""
         near, far, d_h = self.camera.near, self.camera.far, self.rig.zero_parallax
         x = self.offsets[n]
         s = near / d_h
-        l, r = (-self.half_w - x) * s, (self.half_w - x) * s
+        extra = guard * self.zpp_width / self.rig.view_size[0]
+        l, r = (-self.half_w - extra - x) * s, (self.half_w + extra - x) * s
         b, t = -self.half_h * s, self.half_h * s
         p = np.zeros((4, 4))
         p[0, 0] = 2 * near / (r - l)
@@ -190,8 +224,8 @@ class CameraArray:
         p[3, 2] = -1.0
         return p
 
-    def view_projection(self, n: int) -> np.ndarray:
-        return self.projection(n) @ self.view_matrix(n)
+    def view_projection(self, n: int, guard: int = 0) -> np.ndarray:
+        return self.projection(n, guard) @ self.view_matrix(n)
 
     def project(self, n: int, points) -> tuple[np.ndarray, np.ndarray]:
         """World points (K, 3) -> (pixel xy (K, 2) with y up from the bottom edge, view depth z (K,))."""
@@ -207,14 +241,19 @@ class CameraArray:
         return dx * (1.0 - self.rig.zero_parallax / np.asarray(z, dtype=np.float64)) * \
             self.rig.view_size[0] / self.zpp_width
 
-    def view_records(self) -> np.ndarray:
-        """(N, 20) float32 for the shaders' std430 view buffer: mat4 view_proj (column-major), vec4 eye."""
-        n = self.rig.views
-        out = np.zeros((n, 20), dtype=np.float32)
-        for i in range(n):
-            out[i, :16] = self.view_projection(i).T.ravel()
-            out[i, 16:19] = self.eye(i)
+    def view_records(self, views=None, guard: int = 0) -> np.ndarray:
+        """(len(views), 20) float32 for the shaders' std430 view buffer: mat4 view_proj
+        (column-major), vec4 eye. Default: every view, no guard band."""
+        views = range(self.rig.views) if views is None else views
+        out = np.zeros((len(views), 20), dtype=np.float32)
+        for row, i in enumerate(views):
+            out[row, :16] = self.view_projection(i, guard).T.ravel()
+            out[row, 16:19] = self.eye(i)
         return out
+
+    def reference_records(self) -> np.ndarray:
+        """View records of the references, with the guard band."""
+        return self.view_records(self.rig.ref_views, self.guard)
 
     def reference_ranks(self) -> np.ndarray:
         """(N, M) uint32: for target view v, the rank of reference r by distance (ties: lower index).

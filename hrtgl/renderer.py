@@ -14,7 +14,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from .cameras import CameraArray, Rig, check_in_view, check_rig, resolve_rig
+from .cameras import CameraArray, Rig, check_in_view, check_rig, guard_pixels, resolve_rig
 from .context import create_context, renderer_string
 from .display import Display
 from .gl import release_framebuffer
@@ -99,15 +99,17 @@ class Renderer:
         check_rig(new, self.scene.camera)
         self.display.check_views(new.views)
         cam = self.scene.camera
-        self.layout = key_layout(new.view_size[0], new.refs, cam.near, cam.far)
+        probe = CameraArray(cam, new)
+        guard = guard_pixels(new, probe.zpp_width, self.geometry.nearest_depth(probe))
+        self.cams = CameraArray(cam, new, guard)
+        self.layout = key_layout(self.cams.ref_size[0], new.refs, cam.near, cam.far)
         self.rig = new
-        self.cams = CameraArray(cam, new)
         records = self.cams.view_records()
         for buf in (self.view_buffer, self.ref_buffer):
             if buf is not None:
                 buf.release()
         self.view_buffer = self.ctx.buffer(records.tobytes())
-        self.ref_buffer = self.ctx.buffer(records[list(new.ref_views)].tobytes())
+        self.ref_buffer = self.ctx.buffer(self.cams.reference_records().tobytes())
         self._ready = None
         return new
 

@@ -183,20 +183,22 @@ def knot_small(ctx, knot, small_display):
         stats = r.dense_stats()
         gbuf = r.gbuffers()
         keys = r.method_impl("hrt").dense().read_keys()
-        layout, rig = r.layout, r.rig
+        layout, rig, guard = r.layout, r.rig, r.cams.guard
         panel = r.panel(0)
         truth = r.views(0, method="ecvir")
-    return dict(hrt=hrt, truth=truth, stats=stats, gbuf=gbuf, keys=keys, layout=layout, rig=rig, panel=panel)
+    return dict(hrt=hrt, truth=truth, stats=stats, gbuf=gbuf, keys=keys, layout=layout, rig=rig, panel=panel,
+                guard=guard)
 
 
 def test_reference_views_exact(knot_small):
     """A dense view whose camera coincides with a reference shows that reference's pixels, exactly."""
-    lay, rig, keys = knot_small["layout"], knot_small["rig"], knot_small["keys"]
+    lay, rig, keys, guard = knot_small["layout"], knot_small["rig"], knot_small["keys"], knot_small["guard"]
     h, w = keys.shape[1:]
+    assert guard > 0          # the references are wider than the views by a guard band
     for i, v in enumerate(rig.ref_views):
         depth, ref, x = lay.unpack(keys[v])
         assert np.all(ref == i)                               # its own reference, every pixel
-        assert np.array_equal(x, np.broadcast_to(np.arange(w), (h, w)))
+        assert np.array_equal(x, np.broadcast_to(np.arange(w) + guard, (h, w)))
     p = psnr_per_view(knot_small["hrt"], knot_small["truth"])
     assert np.all(p[list(rig.ref_views)] > 50.0)              # only 8-bit material quantization differs
 

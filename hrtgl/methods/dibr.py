@@ -21,8 +21,9 @@ class DIBR(Method):
         """The M reference views, shaded (colour array + the depth array the warp reads)."""
         r = self.r
         rig = r.rig
-        return r.stage("dibr_references", (rig.refs, rig.view_size),
-                       lambda: ForwardViews(r.ctx, r.programs, rig.view_size, rig.refs, r.scene_defs))
+        size = r.cams.ref_size   # references carry the guard band (cameras.guard_pixels)
+        return r.stage("dibr_references", (rig.refs, size),
+                       lambda: ForwardViews(r.ctx, r.programs, size, rig.refs, r.scene_defs))
 
     def dense(self) -> DenseViews:
         # HRT's dense stage itself (same cache entry, same programs): identical warping.

@@ -16,13 +16,14 @@ class HRT(Method):
     def gbuffers(self) -> GBuffers:
         r = self.r
         rig = r.rig
-        return r.stage("gbuffers", (rig.refs, rig.view_size),
-                       lambda: GBuffers(r.ctx, r.programs, rig.view_size, rig.refs))
+        size = r.cams.ref_size
+        return r.stage("gbuffers", (rig.refs, size),
+                       lambda: GBuffers(r.ctx, r.programs, size, rig.refs))
 
     def dense(self) -> DenseViews:
         r = self.r
         rig = r.rig
-        return r.stage("dense", (rig.views, rig.refs, rig.view_size, r.fill, r.warp_refs),
+        return r.stage("dense", (rig.views, rig.refs, rig.view_size, r.layout, r.fill, r.warp_refs),
                        lambda: DenseViews(r.ctx, r.programs, r.cams, r.layout, r.fill, r.warp_refs))
 
     def shading(self) -> DeferredShading:

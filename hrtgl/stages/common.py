@@ -119,6 +119,8 @@ def set_camera(prog, cams) -> None:
     set_uniform(prog, "near_plane", float(cam.near))
     set_uniform(prog, "far_plane", float(cam.far))
     set_uniform(prog, "view_size", tuple(int(v) for v in rig.view_size))
+    set_uniform(prog, "ref_size", tuple(int(v) for v in cams.ref_size))
+    set_uniform(prog, "ref_guard", int(cams.guard))
 
 
 class StageTimer:

@@ -126,7 +126,7 @@ class DenseViews:
             self.links.bind_to_image(LINK_IMAGE, read=True, write=True)
             self.rank_buffer.bind_to_storage_buffer(RANK_BUFFER)
             gx, gy = REPROJECT_WG
-            self.reproject.run(math.ceil(w / gx), math.ceil(h / gy), self.refs)
+            self.reproject.run(math.ceil(cams.ref_size[0] / gx), math.ceil(h / gy), self.refs)
             barrier(self.ctx, "image")
         with timer.stage("holefill"):
             self.keys.bind_to_image(KEY_IMAGE, read=True, write=True)

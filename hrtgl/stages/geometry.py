@@ -58,6 +58,26 @@ class SceneGeometry:
             lo, hi = np.minimum(lo, pts.min(0)), np.maximum(hi, pts.max(0))
         return lo, hi
 
+    def nearest_depth(self, cams) -> float:
+        """A lower bound of any object's view depth over the whole animation (>= near).
+
+        Animated objects are bounded by a sphere about the turntable centre holding
+        their frame-0 bounding box, so the bound holds at every frame."""
+        best = np.inf
+        tt = self.scene.turntable
+        for obj, mesh in zip(self.scene.objects, self.meshes):
+            m = obj.model_matrix()
+            lo, hi = mesh.positions.min(0).astype(np.float64), mesh.positions.max(0).astype(np.float64)
+            corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+            pts = corners @ m[:3, :3].T + m[:3, 3]
+            if tt is not None and obj.animated:
+                c = np.asarray(tt.center, dtype=np.float64)
+                depth = (c - cams.position) @ cams.forward - np.linalg.norm(pts - c, axis=1).max()
+            else:
+                depth = ((pts - cams.position) @ cams.forward).min()
+            best = min(best, depth)
+        return float(max(best, cams.camera.near))
+
     def _vaos_for(self, prog, uv: bool = False):
         key = id(prog)   # the entry holds prog, so the id stays its own
         if key not in self._vaos:
