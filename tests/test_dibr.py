@@ -4,7 +4,7 @@ import pytest
 
 from conftest import SCENES
 from hrtgl.commands.compare import compare_frame
-from hrtgl.metrics import PSNR_CAP, psnr_per_view
+from hrtgl.metrics import psnr_per_view
 from hrtgl.renderer import Renderer
 from hrtgl.scene import load_scene
 from hrtgl.stages.common import StageTimer
@@ -56,8 +56,11 @@ def test_dibr_warps_with_hrts_dense_stage(spheres_run):
 def test_dibr_references_exact_and_quality_floor(spheres_run):
     p = psnr_per_view(spheres_run["dibr"], spheres_run["truth"])
     refs = spheres_run["refs"]
-    # a reference view is ECVIR's own forward pass from that camera: identical pixels
-    assert np.all(p[refs] == PSNR_CAP)
+    # a reference view is ECVIR's forward pass from that camera, rendered with a guard band
+    # (a wider frustum: interpolants can round one 8-bit level apart on a few pixels)
+    for v in refs:
+        diff = np.abs(spheres_run["dibr"][v].astype(int) - spheres_run["truth"][v].astype(int)).max(-1)
+        assert diff.max() <= 1 and np.count_nonzero(diff) <= 1e-3 * diff.size, (v, diff.max(), np.count_nonzero(diff))
     others = np.delete(p, refs)
     assert others.min() > 30.0, p
 
