@@ -73,6 +73,11 @@ def _gl():
             "glIsQuery": (ctypes.c_ubyte, [u]),
             "glGetIntegerv": (None, [u, ctypes.POINTER(i)]),
             "glActiveTexture": (None, [u]),
+            "glGenQueries": (None, [i, ctypes.POINTER(u)]),
+            "glDeleteQueries": (None, [i, ctypes.POINTER(u)]),
+            "glBeginQuery": (None, [u, u]),
+            "glEndQuery": (None, [u]),
+            "glGetQueryObjectui64v": (None, [u, u, ctypes.POINTER(ctypes.c_uint64)]),
             "glPixelStorei": (None, [u, i]),
             "glGetTexImage": (None, [u, i, u, u, p]),
             "glTexSubImage3D": (None, [u, i, i, i, i, i, i, i, u, u, p]),
@@ -100,6 +105,33 @@ def clear_texture_u32(glo: int, value: int, components: int = 1) -> None:
 
 
 GL_TEXTURE0 = 0x84C0
+GL_TIME_ELAPSED = 0x88BF
+GL_QUERY_RESULT = 0x8866
+
+
+class TimeQuery:
+    """A GL_TIME_ELAPSED query whose result is read as 64 bits (nanoseconds)."""
+
+    def __init__(self):
+        q = ctypes.c_uint(0)
+        _gl().glGenQueries(1, ctypes.byref(q))
+        self.name = q.value
+
+    def begin(self):
+        _gl().glBeginQuery(GL_TIME_ELAPSED, self.name)
+
+    def end(self):
+        _gl().glEndQuery(GL_TIME_ELAPSED)
+
+    def result_ns(self) -> int:
+        out = ctypes.c_uint64(0)
+        _gl().glGetQueryObjectui64v(self.name, GL_QUERY_RESULT, ctypes.byref(out))
+        return int(out.value)
+
+    def release(self):
+        if self.name:
+            _gl().glDeleteQueries(1, ctypes.byref(ctypes.c_uint(self.name)))
+            self.name = 0
 
 
 def bind_texture_array(unit: int, glo: int) -> None:

@@ -85,6 +85,11 @@ class Renderer:
         return renderer_string(self.ctx)
 
     @property
+    def gpu_timings(self) -> dict[str, float]:
+        """On a GPU: milliseconds per stage from GL timer queries (64-bit); {} on llvmpipe."""
+        return dict(self.timer.gpu_times)
+
+    @property
     def timings(self) -> dict[str, float]:
         """Milliseconds per stage of the last frame, plus 'total' (readback excluded)."""
         t = dict(self.timer.times)
@@ -225,6 +230,7 @@ class Renderer:
                 part.release()
                 setattr(self, name, None)
         self.programs.release()
+        self.timer.release()
         if self._own_ctx:
             self.ctx.release()
         self.ctx = None

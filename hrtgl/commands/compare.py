@@ -5,7 +5,6 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-import numpy as np
 
 from ..metrics import count_nonfinite, psnr_per_view
 from ..output import write_json
@@ -29,15 +28,16 @@ def add_parser(sub):
 def compare_frame(r: Renderer, frame: int, method: str) -> dict:
     """One frame: the method's panel (for its timings), its views, ECVIR's views, the numbers."""
     r.panel(frame, method=method)
-    timings = r.timings
+    result = {"frame": frame, "timings_ms": r.timings}
+    if r.gpu_timings:
+        result["gpu_timings_ms"] = r.gpu_timings
     views = r.views(frame, method=method)
-    result = {"frame": frame, "timings_ms": timings}
+    result["nonfinite"] = 0
     if method in ("hrt", "dibr"):
         result.update(r.dense_stats())
         # HRT: its G-buffers; DIBR (no G-buffers): its shaded references' depth
         refs = r.gbuffers() if method == "hrt" else r.method_impl(method).reference_depths()
         result["nonfinite"] = count_nonfinite(refs)
-    result["nonfinite"] = result.get("nonfinite", 0) + int(np.count_nonzero(~np.isfinite(views.astype(np.float32))))
     r.panel(frame, method="ecvir")
     result["ecvir_timings_ms"] = r.timings
     truth = r.views(frame, method="ecvir")

@@ -124,24 +124,43 @@ def set_camera(prog, cams) -> None:
 
 
 class StageTimer:
-    """Per-stage wall time on the CPU: ctx.finish() around each stage (timer queries
-    do not cover compute work on llvmpipe). Also checks GL errors after each stage."""
+    """Per-stage times, and a GL error check after each stage.
+
+    ``times``: wall time on the CPU with ctx.finish() around each stage (what counts
+    on llvmpipe, whose timer queries do not cover compute work). ``gpu_times``: on a
+    GPU, also GL_TIME_ELAPSED queries read as 64-bit (moderngl reads them as 32-bit,
+    which wraps at 4.29 s); empty on llvmpipe.
+    """
 
     def __init__(self, ctx):
         self.ctx = ctx
         self.times: dict[str, float] = {}
+        self.gpu_times: dict[str, float] = {}
+        self._query = None if "llvmpipe" in ctx.info.get("GL_RENDERER", "") else gl.TimeQuery()
 
     def reset(self):
         self.times = {}
+        self.gpu_times = {}
 
     @contextmanager
     def stage(self, name: str):
         self.ctx.finish()
         t0 = time.perf_counter()
+        if self._query is not None:
+            self._query.begin()
         yield
+        if self._query is not None:
+            self._query.end()
         self.ctx.finish()
         self.times[name] = self.times.get(name, 0.0) + (time.perf_counter() - t0) * 1e3
+        if self._query is not None:
+            self.gpu_times[name] = self.gpu_times.get(name, 0.0) + self._query.result_ns() / 1e6
         check_gl(self.ctx, name)
+
+    def release(self):
+        if self._query is not None:
+            self._query.release()
+            self._query = None
 
 
 def read_layers(tex, dtype, components: int) -> np.ndarray:
