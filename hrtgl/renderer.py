@@ -105,10 +105,9 @@ class Renderer:
         self.display.check_views(new.views)
         cam = self.scene.camera
         probe = CameraArray(cam, new)
-        guard = guard_pixels(new, probe.zpp_width, self.geometry.nearest_depth(probe))
-        self.cams = CameraArray(cam, new, guard)
-        self.layout = key_layout(self.cams.ref_size[0], new.refs, cam.near, cam.far)
-        self.rig = new
+        cams = CameraArray(cam, new, guard_pixels(new, probe.zpp_width, self.geometry.nearest_depth(probe)))
+        layout = key_layout(cams.ref_size[0], new.refs, cam.near, cam.far)   # may refuse the rig
+        self.cams, self.layout, self.rig = cams, layout, new
         records = self.cams.view_records()
         for buf in (self.view_buffer, self.ref_buffer):
             if buf is not None:
