@@ -29,6 +29,29 @@ bool as_near(uint key, uint dbin) {
     return key != EMPTY_KEY && int(key_depth(key)) <= int(dbin) + SAME_SURFACE_BINS;
 }
 
+bool in_front(uint key, uint of) {
+    return key != EMPTY_KEY && int(key_depth(key)) + SAME_SURFACE_BINS < int(key_depth(of));
+}
+
+// A crack: where a surface is stretched between the nearest reference and the target,
+// some pixels get no sample of it, or only one from behind it (the background next to
+// its silhouette shifts farther, into the stretched surface). Such a pixel has one
+// surface in front of it on both sides (the closer of the two pixels on each side that
+// is), and that surface covers more target pixels there than it had reference pixels
+// (so nothing of it could land here; a real gap in it would). It is a hole for the
+// row fill. b2, b1 / a1, a2: the nearest reference's keys 2, 1 pixels before / after;
+// the two sides are one surface within CRACK_SURFACE (looser than SAME_SURFACE: a
+// slanted surface changes depth quickly from pixel to pixel).
+bool is_crack(uint key, uint b2, uint b1, uint a1, uint a2) {
+    int dl = in_front(b1, key) ? 1 : 2;
+    int dr = in_front(a1, key) ? 1 : 2;
+    uint left = dl == 1 ? b1 : b2;
+    uint right = dr == 1 ? a1 : a2;
+    return in_front(left, key) && in_front(right, key)
+        && abs(int(key_depth(left)) - int(key_depth(right))) <= CRACK_SURFACE_BINS
+        && int(key_x(right)) - int(key_x(left)) < dl + dr;
+}
+
 uint make_link(int offset, float t) {
     return (uint(offset) << 16) | uint(clamp(round(t * 65535.0), 1.0, 65534.0));
 }
@@ -91,7 +114,10 @@ void main() {
         }
         uint key = here;
         if (here == EMPTY_KEY) {
-            key = other;
+            // another reference's sample from behind the surface would show as a speck
+            key = (other != EMPTY_KEY && is_crack(other, before2, before1, after1, after2)) ? EMPTY_KEY : other;
+        } else if (is_crack(here, before2, before1, after1, after2)) {
+            key = EMPTY_KEY;
         } else if (other != EMPTY_KEY && !as_near(here, key_depth(other))) {
             uint d = key_depth(other);
             bool seen = as_near(before2, d) || as_near(before1, d) || as_near(after1, d) || as_near(after2, d);

@@ -55,8 +55,9 @@ def numpy_dense(z, cams, lay, fill):
     reference first, where it left nothing or saw only something farther with
     nothing as near within 2 pixels; then the row fill."""
     from hrtgl.stages.dense import same_surface_bins
-    from hrtgl.stages.common import SAME_SURFACE
+    from hrtgl.stages.common import CRACK_SURFACE, SAME_SURFACE
     tol = same_surface_bins(lay, cams.camera.near, cams.camera.far, SAME_SURFACE)
+    crack_tol = same_surface_bins(lay, cams.camera.near, cams.camera.far, CRACK_SURFACE)
     rig = cams.rig
     m, h, w = z.shape
     n = rig.views
@@ -84,19 +85,36 @@ def numpy_dense(z, cams, lay, fill):
             for y_, x_, k_ in zip(yy[ok], tx[ok], key[ok]):
                 if (ranks[v, r], k_) < (other_rank[v, y_, x_], others[v, y_, x_]):
                     other_rank[v, y_, x_], others[v, y_, x_] = ranks[v, r], k_
-    depth_of = lambda k: lay.unpack(k)[0].astype(np.int64)
+    depth_of = lambda k: int(lay.unpack(k)[0])
+
+    def at(v, y, i):
+        return primary[v, y, i] if 0 <= i < w else EMPTY_KEY
+
+    def in_front(k, of):
+        return k != EMPTY_KEY and depth_of(k) + tol < depth_of(of)
+
+    def crack(k, v, y, x):   # behind one surface on both sides, which is stretched here
+        dl = 1 if in_front(at(v, y, x - 1), k) else 2
+        dr = 1 if in_front(at(v, y, x + 1), k) else 2
+        left, right = at(v, y, x - dl), at(v, y, x + dr)
+        return (in_front(left, k) and in_front(right, k) and abs(depth_of(left) - depth_of(right)) <= crack_tol
+                and int(lay.unpack(right)[2]) - int(lay.unpack(left)[2]) < dl + dr)
+
     keys = primary.copy()
     for v in range(n):
         for y in range(h):
             for x in range(w):
                 p, o = primary[v, y, x], others[v, y, x]
-                if o == EMPTY_KEY:
-                    continue
-                near = lambda k: k != EMPTY_KEY and depth_of(k) <= depth_of(o) + tol
-                window = [primary[v, y, i] for i in (x - 2, x - 1, x + 1, x + 2) if 0 <= i < w]
-                if p == EMPTY_KEY or (not near(p) and not any(near(k) for k in window)):
+                as_near = lambda k: k != EMPTY_KEY and depth_of(k) <= depth_of(o) + tol
+                window = [at(v, y, i) for i in (x - 2, x - 1, x + 1, x + 2)]
+                if p == EMPTY_KEY:
+                    keys[v, y, x] = EMPTY_KEY if (o != EMPTY_KEY and crack(o, v, y, x)) else o
+                elif crack(p, v, y, x):
+                    keys[v, y, x] = EMPTY_KEY
+                elif o != EMPTY_KEY and not as_near(p) and not any(as_near(k) for k in window):
                     keys[v, y, x] = o
-    numpy_dense.overridden = int(np.count_nonzero((primary != EMPTY_KEY) & (keys != primary)))
+    numpy_dense.overridden = int(np.count_nonzero((primary != EMPTY_KEY) & (keys != primary) & (keys != EMPTY_KEY)))
+    numpy_dense.cracks = int(np.count_nonzero((primary != EMPTY_KEY) & (keys == EMPTY_KEY)))
     links = np.zeros((n, h, w), np.uint64)
     out = keys.copy()
     for v in range(n):
@@ -132,8 +150,8 @@ def numpy_dense(z, cams, lay, fill):
 @pytest.mark.parametrize("fill", ["linear", "background"])
 def test_dense_stage_matches_numpy_model(ctx, fill):
     cam = Camera(position=(0, 0, 5), target=(0, 0, 0), fov_y=40.0, near=0.5, far=50.0)
-    w, h, n, m = 48, 6, 7, 3
-    rig = Rig(views=n, refs=m, zero_parallax=5.0, spacing=spacing_from_angle(20, 5.0, n), viewing_angle=20,
+    w, h, n, m = 48, 7, 7, 3
+    rig = Rig(views=n, refs=m, zero_parallax=5.0, spacing=spacing_from_angle(60, 5.0, n), viewing_angle=60,
               view_size=(w, h))
     cams = CameraArray(cam, rig)
     lay = key_layout(w, m, cam.near, cam.far)
@@ -148,6 +166,10 @@ def test_dense_stage_matches_numpy_model(ctx, fill):
     z[:, :, 15:27] = level(3.0)
     z[:, 2, 30:36] = np.inf            # nothing drawn there
     z[:, 4] = level(rng.choice([2.0, 3.5, 6.0, 9.0, 14.0, 20.0], (m, w)))
+    # a surface slanting away from the cameras: stretched in the views on one side, where
+    # the background beside it shifts into its cracks
+    z[:, 5] = np.inf
+    z[:, 5, 8:40] = level(np.geomspace(0.8, 4.0, 32))
     raw = np.where(np.isfinite(z), cam.near * cam.far / (z * (cam.far - cam.near)) - cam.near / (cam.far - cam.near), 0)
     raw = raw.astype(np.float32)
     z32 = np.where(raw > 0, cam.near * cam.far / (raw.astype(np.float64) * (cam.far - cam.near) + cam.near), np.inf)
@@ -167,7 +189,8 @@ def test_dense_stage_matches_numpy_model(ctx, fill):
     assert np.array_equal(keys, ref_keys)
     assert np.array_equal(links, ref_links)
     assert stats["unfilled"] == 0 and stats["holes"] > 0
-    assert numpy_dense.overridden > 0      # the input exercises the other references' override
+    assert numpy_dense.overridden > 0      # the input exercises the other references' override ...
+    assert numpy_dense.cracks > 0          # ... and the crack test
     # the known winner: where the near band lands, it hides the far plane
     depth, _, _ = lay.unpack(keys[:, 1])
     assert np.any(depth == lay.depth_bin(3.0, cam.near, cam.far))

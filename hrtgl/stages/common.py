@@ -39,6 +39,7 @@ REPROJECT_WG = (64, 1)
 HOLEFILL_WG = 64
 FILL_MODES = {"linear": 0, "background": 1}
 SAME_SURFACE = 0.02  # relative depth difference under which two hole neighbours are one surface
+CRACK_SURFACE = 0.1  # ... under which the two sides of a crack are one (possibly slanted) surface
 RESAMPLE_SAME_SURFACE = 0.05  # ... under which two adjacent reference pixels are resampled together
 
 BARRIERS = {

@@ -14,7 +14,7 @@ import numpy as np
 
 from .. import gl
 from ..errors import HrtglError
-from .common import (FILL_MODES, HOLEFILL_WG, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, RANK_BUFFER, REF_OF_RANK_BUFFER, REPROJECT_WG,
+from .common import (CRACK_SURFACE, FILL_MODES, HOLEFILL_WG, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, RANK_BUFFER, REF_OF_RANK_BUFFER, REPROJECT_WG,
                      STATS_BUFFER, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_DEPTH, barrier, defines,
                      set_camera, set_uniform)
 
@@ -95,6 +95,7 @@ class DenseViews:
         self.warp_refs = min(self.refs, warp_refs or self.refs)
         extra = dict(N_REFS=self.refs, WARP_REFS=self.warp_refs, N_VIEWS=self.views, VIEW_W=w, VIEW_H=h, FILL_MODE=FILL_MODES[fill],
                      SAME_SURFACE_BINS=same_surface_bins(layout, cam.near, cam.far, SAME_SURFACE),
+                     CRACK_SURFACE_BINS=same_surface_bins(layout, cam.near, cam.far, CRACK_SURFACE),
                      WG_X=REPROJECT_WG[0], WG_Y=REPROJECT_WG[1], **layout.defines())
         self.reproject = programs.compute("reproject.comp", defines(**extra))
         self.holefill = programs.compute("holefill.comp", defines(**dict(extra, WG_X=HOLEFILL_WG)))
