@@ -8,10 +8,11 @@
 // BRT_MODE == BRT_VIEWS: every pixel of every view (evaluation against ECVIR).
 // BRT_MODE == BRT_RAYS: rays from a buffer, hits to a buffer (tests of the traversal).
 //
-// Each object's BVH is in object space: the world ray is carried into it by the inverse
-// model matrix, without normalizing, so the ray parameter t is the same in every object
-// and, for camera rays whose direction has a forward component of 1, it is the view
-// depth: hits are kept in [near, far] like the rasterizer's clipping.
+// One BVH per motion group (the objects the turntable turns, and the others), over the
+// triangles with their model matrices applied: the world ray is carried into a group's
+// space by the inverse group transform, without normalizing, so the ray parameter t is
+// the same in every group and, for camera rays whose direction has a forward component
+// of 1, it is the view depth: hits are kept in [near, far] like the rasterizer's clipping.
 layout(local_size_x = WG_X, local_size_y = WG_Y, local_size_z = 1) in;
 
 #include "common_camera.glsl"
@@ -24,23 +25,26 @@ struct Node {
     vec4 lo;    // xyz: bounds; w: first child (inner) or first triangle (leaf), int bits
     vec4 hi;    // xyz: bounds; w: triangle count (0 = inner node), int bits
 };
-struct Object {
-    mat4 to_object;       // world -> object
-    mat4 normal_matrix;   // object normal -> world normal (upper 3x3)
+struct Group {             // objects that move together (hrtgl/stages/trace.py: motion_groups)
+    mat4 to_group;        // world -> the group's space (its triangles' model matrices applied)
+    mat4 normal_matrix;   // group normal -> world normal (upper 3x3)
+    ivec4 info;           // x: root node, y: 1 if the transform mirrors (det < 0)
+};
+struct Material {
     vec4 kd;
     vec4 ks;              // w: shininess
-    ivec4 info;           // x: root node, y: 1 if the model matrix mirrors (det < 0)
 };
 // Measured on llvmpipe, where a divergent storage-buffer load is a per-lane loop: RGBA32F
 // texel fetches were ~10 % slower in all, uniform blocks ~25 % faster but capped at 64 KiB.
 layout(std430, binding = BVH_NODE_BUFFER) readonly buffer Nodes { Node nodes[]; };
 layout(std430, binding = BVH_TRIANGLE_BUFFER) readonly buffer Triangles { vec4 triangles[]; };  // v0, e1, e2
-layout(std430, binding = BVH_NORMAL_BUFFER) readonly buffer Normals { vec4 normals[]; };        // n0, n1, n2
+layout(std430, binding = BVH_NORMAL_BUFFER) readonly buffer Normals { vec4 normals[]; };        // n0 (w: object), n1, n2
 vec4 node_lo(int i) { return nodes[i].lo; }
 vec4 node_hi(int i) { return nodes[i].hi; }
 vec4 triangle(int i) { return triangles[i]; }
 vec4 normal_at(int i) { return normals[i]; }
-layout(std430, binding = BRT_OBJECT_BUFFER) readonly buffer Objects { Object objects[]; };
+layout(std430, binding = BRT_MATERIAL_BUFFER) readonly buffer Materials { Material materials[]; };  // per object
+layout(std430, binding = BRT_GROUP_BUFFER) readonly buffer Groups { Group groups[]; };
 
 const float MISS = 3.0e38;   // box_entry of a box the ray misses
 
@@ -51,7 +55,7 @@ uniform ivec3 origin;     // first invocation of this dispatch (work is split in
 struct Hit {
     float t;
     int tri;      // leaf slot in the triangle buffers, -1: nothing hit
-    int obj;
+    int group;
     vec2 uv;      // barycentric weights of vertices 1 and 2
     bool front;   // the ray sees the side a rasterizer calls front-facing
 };
@@ -69,7 +73,7 @@ float box_entry(vec3 lo, vec3 hi, vec3 o, vec3 inv, float t_near, float t_far) {
 
 // Moller-Trumbore, both sides; the barycentric bounds get a relative slack so that rays
 // through a shared edge cannot fall between its two triangles.
-void hit_triangle(int slot, vec3 o, vec3 d, bool mirrored, int obj, inout Hit hit) {
+void hit_triangle(int slot, vec3 o, vec3 d, bool mirrored, int group, inout Hit hit) {
     vec3 v0 = triangle(3 * slot).xyz;
     vec3 e1 = triangle(3 * slot + 1).xyz;
     vec3 e2 = triangle(3 * slot + 2).xyz;
@@ -85,22 +89,22 @@ void hit_triangle(int slot, vec3 o, vec3 d, bool mirrored, int obj, inout Hit hi
             && t >= near_plane && t < hit.t) {
         hit.t = t;
         hit.tri = slot;
-        hit.obj = obj;
+        hit.group = group;
         hit.uv = vec2(u, v);
-        // det = -dot(d, e1 x e2): positive when the ray meets the counter-clockwise side,
-        // which a mirroring model matrix turns clockwise on screen
+        // det = -dot(d, e1 x e2): positive when the ray meets the counter-clockwise side
+        // (model matrices already applied), which a mirroring group transform turns round
         hit.front = (det > 0.0) != mirrored;
     }
 }
 
-void trace_object(int obj, vec3 o_world, vec3 d_world, inout Hit hit) {
-    mat4 m = objects[obj].to_object;
+void trace_group(int group, vec3 o_world, vec3 d_world, inout Hit hit) {
+    mat4 m = groups[group].to_group;
     vec3 o = (m * vec4(o_world, 1.0)).xyz;
     vec3 d = mat3(m) * d_world;
-    bool mirrored = objects[obj].info.y != 0;
+    bool mirrored = groups[group].info.y != 0;
     vec3 dd = mix(d, vec3(1e-20), lessThan(abs(d), vec3(1e-20)));   // no 0 * inf in the slab test
     vec3 inv = 1.0 / dd;
-    int node = objects[obj].info.x;
+    int node = groups[group].info.x;
     if (box_entry(node_lo(node).xyz, node_hi(node).xyz, o, inv, near_plane, hit.t) == MISS) return;
     // The stack holds the (first, count) words of the nodes still to visit, so that a pop
     // loads nothing: every step of the descent loads exactly the two children's records.
@@ -133,7 +137,7 @@ void trace_object(int obj, vec3 o_world, vec3 d_world, inout Hit hit) {
         }
         if (cur.y == 0) break;      // the descent ran out of nodes
         for (int i = 0; i < BVH_MAX_LEAF; ++i) {
-            if (i < cur.y) hit_triangle(cur.x + i, o, d, mirrored, obj, hit);
+            if (i < cur.y) hit_triangle(cur.x + i, o, d, mirrored, group, hit);
         }
         if (sp == 0) break;
         cur = stack[--sp];
@@ -144,10 +148,10 @@ Hit trace(vec3 o, vec3 d) {
     Hit hit;
     hit.t = far_plane;
     hit.tri = -1;
-    hit.obj = -1;
+    hit.group = -1;
     hit.uv = vec2(0.0);
     hit.front = true;
-    for (int i = 0; i < OBJECT_COUNT; ++i) trace_object(i, o, d, hit);
+    for (int i = 0; i < GROUP_COUNT; ++i) trace_group(i, o, d, hit);
     return hit;
 }
 
@@ -158,13 +162,13 @@ vec3 shade_pixel(int n, ivec2 px) {
     vec3 d = view_point(vec3(0.0), n, vec2(px) + 0.5, vec2(view_size), 1.0);
     Hit hit = trace(eye, d);
     if (hit.tri < 0) return background;
-    Object ob = objects[hit.obj];
+    vec4 n0 = normal_at(3 * hit.tri);
+    Material mat = materials[floatBitsToInt(n0.w)];
     float w0 = 1.0 - hit.uv.x - hit.uv.y;
-    vec3 n_obj = w0 * normal_at(3 * hit.tri).xyz + hit.uv.x * normal_at(3 * hit.tri + 1).xyz
-               + hit.uv.y * normal_at(3 * hit.tri + 2).xyz;
-    vec3 normal = safe_normalize(mat3(ob.normal_matrix) * n_obj, vec3(0.0, 1.0, 0.0));
+    vec3 n_group = w0 * n0.xyz + hit.uv.x * normal_at(3 * hit.tri + 1).xyz + hit.uv.y * normal_at(3 * hit.tri + 2).xyz;
+    vec3 normal = safe_normalize(mat3(groups[hit.group].normal_matrix) * n_group, vec3(0.0, 1.0, 0.0));
     normal = hit.front ? normal : -normal;
-    return blinn_phong(eye + d * hit.t, normal, eye, ob.kd.rgb, ob.ks.rgb, ob.ks.w);
+    return blinn_phong(eye + d * hit.t, normal, eye, mat.kd.rgb, mat.ks.rgb, mat.ks.w);
 }
 
 #if BRT_MODE == BRT_PANEL
@@ -193,7 +197,7 @@ void main() {
 
 #elif BRT_MODE == BRT_RAYS
 struct Ray { vec4 o; vec4 d; };
-struct RayHit { float t; int obj; int tri; int front; };
+struct RayHit { float t; int group; int tri; int front; };
 layout(std430, binding = BRT_RAY_BUFFER) readonly buffer Rays { Ray rays[]; };
 layout(std430, binding = BRT_HIT_BUFFER) writeonly buffer Hits { RayHit hits[]; };
 uniform int ray_count;
@@ -202,6 +206,6 @@ void main() {
     int i = int(gl_GlobalInvocationID.x) + origin.x;
     if (i >= ray_count) return;
     Hit hit = trace(rays[i].o.xyz, rays[i].d.xyz);
-    hits[i] = RayHit(hit.tri < 0 ? -1.0 : hit.t, hit.obj, hit.tri, hit.front ? 1 : 0);
+    hits[i] = RayHit(hit.tri < 0 ? -1.0 : hit.t, hit.group, hit.tri, hit.front ? 1 : 0);
 }
 #endif

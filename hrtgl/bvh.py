@@ -1,9 +1,10 @@
 """Bounding volume hierarchies on the CPU (numpy), for BRT's ray tracing (glsl/brt.comp).
 
-One BVH per scene object, in object space, built once per scene: the turntable
-moves objects by affine transforms, so a ray is carried into each object's space
-instead of rebuilding the hierarchy every frame (an affine map keeps the ray
-parameter t, so hits of different objects compare directly).
+The GPU side (hrtgl/stages/trace.py) builds one per motion group, once per
+scene: the turntable moves a group by one affine transform, so a ray is carried
+into the group's space instead of rebuilding the hierarchy every frame (an
+affine map keeps the ray parameter t, so hits in different groups compare
+directly).
 
 The build is level-synchronous and vectorized: every node of one tree level is
 split in the same few numpy passes, and the triangles are partitioned with

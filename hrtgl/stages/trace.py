@@ -20,9 +20,10 @@ from .common import defines, set_camera, set_lights, set_uniform
 BVH_NODE_BUFFER = 8
 BVH_TRIANGLE_BUFFER = 9
 BVH_NORMAL_BUFFER = 10
-BRT_OBJECT_BUFFER = 11
-BRT_RAY_BUFFER = 12
-BRT_HIT_BUFFER = 13
+BRT_MATERIAL_BUFFER = 11
+BRT_GROUP_BUFFER = 12
+BRT_RAY_BUFFER = 13
+BRT_HIT_BUFFER = 14
 BRT_IMAGE = 2                 # image unit of the panel / view image
 MODES = {"panel": 0, "views": 1, "rays": 2}
 TRACE_WG = (8, 8)             # a tile of pixels: neighbouring rays walk the same nodes
@@ -30,25 +31,51 @@ RAYS_WG = 64
 BARY_SLACK = 1e-6             # barycentric slack that closes the cracks of shared edges
 BOX_PAD = 1e-6                # node boxes grow by this times the mesh's largest coordinate
 CHUNK = 1 << 20               # invocations per dispatch (a GPU watchdog never sees a minutes-long one)
-OBJECT_FLOATS = 44            # std430 Object: 2 mat4, 2 vec4, ivec4
+GROUP_FLOATS = 36             # std430 Group: 2 mat4, ivec4
+
+
+def motion_groups(scene) -> list[list[int]]:
+    """Objects that move together: those the turntable turns, and the others. Each group
+    shares one transform per frame (the turntable's, or none) on top of the objects' own
+    model matrices, so one BVH per group serves every frame."""
+    moving = [i for i, o in enumerate(scene.objects) if o.animated and scene.turntable is not None]
+    fixed = [i for i in range(len(scene.objects)) if i not in moving]
+    return [g for g in (moving, fixed) if g]
 
 
 class SceneBVH:
-    """Every object's BVH in object space, concatenated in three storage buffers (nodes,
-    triangles as v0/e1/e2, vertex normals per triangle), plus the per-frame object buffer.
-    Built once per scene: the turntable only changes the object buffer."""
+    """The scene's BVHs on the GPU, one per motion group, built once per scene: each
+    group's triangles are put through their objects' model matrices (in float64), so a
+    frame only changes the group transforms (the turntable). Storage buffers: nodes,
+    triangles (v0, e1, e2) and per-triangle vertex normals (n0.w: the object index, for
+    the materials); plus the per-object materials and the per-frame group records."""
 
     def __init__(self, ctx, scene, meshes):
         self.ctx = ctx
         self.scene = scene
+        self.groups = motion_groups(scene)
         node_parts, tri_parts, normal_parts = [], [], []
-        self.roots, self.slot_base, self.orders = [], [], []
+        self.roots, self.slot_object, self.slot_triangle = [], [], []
         self.depth = 0
         nodes = slots = 0
-        for obj, mesh in zip(scene.objects, meshes):
-            b = bvh_mod.build(mesh.positions, mesh.indices)
-            pos = mesh.positions.astype(np.float32)
-            idx = mesh.indices[b.order].astype(np.int64)
+        for group in self.groups:
+            pos, idx, nrm, obj_of, tri_of = [], [], [], [], []
+            base = 0
+            for i in group:
+                m = scene.objects[i].model_matrix()
+                mesh = meshes[i]
+                pos.append(mesh.positions.astype(np.float64) @ m[:3, :3].T + m[:3, 3])
+                # the rasterizer's normal_matrix * normal, before interpolation (unnormalized)
+                nrm.append(mesh.normals.astype(np.float64) @ np.linalg.inv(m[:3, :3]))
+                idx.append(mesh.indices.astype(np.int64) + base)
+                obj_of.append(np.full(mesh.triangles, i))
+                tri_of.append(np.arange(mesh.triangles))
+                base += len(mesh.positions)
+            pos = np.concatenate(pos).astype(np.float32)
+            nrm = np.concatenate(nrm).astype(np.float32)
+            idx, obj_of, tri_of = np.concatenate(idx), np.concatenate(obj_of), np.concatenate(tri_of)
+            b = bvh_mod.build(pos, idx)
+            idx = idx[b.order]
             pad = np.float32(BOX_PAD * max(1.0, float(np.abs(pos).max())))
             rec = np.zeros((b.nodes, 8), dtype=np.float32)
             rec[:, 0:3] = b.lo - pad
@@ -61,16 +88,19 @@ class SceneBVH:
             tris = np.zeros((len(idx), 3, 4), dtype=np.float32)
             tris[:, 0, :3], tris[:, 1, :3], tris[:, 2, :3] = v0, v1 - v0, v2 - v0
             tri_parts.append(tris)
-            nrm = np.zeros((len(idx), 3, 4), dtype=np.float32)
+            normals = np.zeros((len(idx), 3, 4), dtype=np.float32)
             for k in range(3):
-                nrm[:, k, :3] = mesh.normals[idx[:, k]]
-            normal_parts.append(nrm)
+                normals[:, k, :3] = nrm[idx[:, k]]
+            normals[:, 0, 3] = obj_of[b.order].astype(np.int32).view(np.float32)
+            normal_parts.append(normals)
             self.roots.append(nodes)
-            self.slot_base.append(slots)
-            self.orders.append(b.order)
+            self.slot_object.append(obj_of[b.order])
+            self.slot_triangle.append(tri_of[b.order])
             self.depth = max(self.depth, b.depth)
             nodes += b.nodes
             slots += len(idx)
+        self.slot_object = np.concatenate(self.slot_object)
+        self.slot_triangle = np.concatenate(self.slot_triangle)
         self.node_count, self.triangle_count = nodes, slots
         limit = int(ctx.info.get("GL_MAX_SHADER_STORAGE_BLOCK_SIZE", 1 << 27))
         arrays = {"nodes": np.concatenate(node_parts), "triangles": np.concatenate(tri_parts),
@@ -80,59 +110,65 @@ class SceneBVH:
                 raise HrtglError(f"scene '{scene.name}': BRT's BVH {name} need {arr.nbytes / 2**20:.0f} MiB, over "
                                  f"this GL's {limit / 2**20:.0f} MiB storage-block limit ({slots} triangles; "
                                  f"at most about {limit // 48} triangles)")
+        materials = np.zeros((len(scene.objects), 8), dtype=np.float32)
+        for i, obj in enumerate(scene.objects):
+            materials[i, 0:3] = obj.material.diffuse
+            materials[i, 4:7] = obj.material.specular
+            materials[i, 7] = obj.material.shininess
         self.nodes = ctx.buffer(arrays["nodes"].tobytes())
         self.triangles = ctx.buffer(arrays["triangles"].tobytes())
         self.normals = ctx.buffer(arrays["normals"].tobytes())
-        self.objects = ctx.buffer(reserve=len(scene.objects) * OBJECT_FLOATS * 4)
+        self.materials = ctx.buffer(materials.tobytes())
+        self.group_buffer = ctx.buffer(reserve=len(self.groups) * GROUP_FLOATS * 4)
         self.frame = None
 
     def defines(self) -> dict:
         return {"BVH_NODE_BUFFER": BVH_NODE_BUFFER, "BVH_TRIANGLE_BUFFER": BVH_TRIANGLE_BUFFER,
-                "BVH_NORMAL_BUFFER": BVH_NORMAL_BUFFER, "BRT_OBJECT_BUFFER": BRT_OBJECT_BUFFER,
-                "BRT_RAY_BUFFER": BRT_RAY_BUFFER, "BRT_HIT_BUFFER": BRT_HIT_BUFFER, "BRT_IMAGE": BRT_IMAGE,
+                "BVH_NORMAL_BUFFER": BVH_NORMAL_BUFFER, "BRT_MATERIAL_BUFFER": BRT_MATERIAL_BUFFER,
+                "BRT_GROUP_BUFFER": BRT_GROUP_BUFFER, "BRT_RAY_BUFFER": BRT_RAY_BUFFER,
+                "BRT_HIT_BUFFER": BRT_HIT_BUFFER, "BRT_IMAGE": BRT_IMAGE,
                 "BRT_PANEL": MODES["panel"], "BRT_VIEWS": MODES["views"], "BRT_RAYS": MODES["rays"],
                 "BVH_MAX_LEAF": bvh_mod.MAX_LEAF, "STACK_DEPTH": max(1, self.depth),
-                "OBJECT_COUNT": len(self.scene.objects), "BARY_SLACK": float(BARY_SLACK)}
+                "GROUP_COUNT": len(self.groups), "BARY_SLACK": float(BARY_SLACK)}
 
-    def object_records(self, frame: int) -> np.ndarray:
-        """(objects, OBJECT_FLOATS) float32: the std430 Object records of a frame."""
-        out = np.zeros((len(self.scene.objects), OBJECT_FLOATS), dtype=np.float32)
-        for i, obj in enumerate(self.scene.objects):
-            m = self.scene.object_matrix(obj, frame)
+    def group_matrix(self, group: list[int], frame: int) -> np.ndarray:
+        """The transform a group's (model-transformed) triangles get at a frame."""
+        objs = [self.scene.objects[i] for i in group]
+        g = self.scene.object_matrix(objs[0], frame) @ np.linalg.inv(objs[0].model_matrix())
+        for o in objs[1:]:
+            if not np.allclose(self.scene.object_matrix(o, frame), g @ o.model_matrix(), rtol=1e-9, atol=1e-9):
+                raise HrtglError(f"scene '{self.scene.name}': object '{o.name}' does not move with its group "
+                                 f"at frame {frame}; BRT needs one transform per motion group")
+        return g
+
+    def group_records(self, frame: int) -> np.ndarray:
+        """(groups, GROUP_FLOATS) float32: the std430 Group records of a frame."""
+        out = np.zeros((len(self.groups), GROUP_FLOATS), dtype=np.float32)
+        for k, group in enumerate(self.groups):
+            g = self.group_matrix(group, frame)
             normal = np.eye(4)
-            normal[:3, :3] = np.linalg.inv(m[:3, :3]).T
-            out[i, 0:16] = np.linalg.inv(m).T.ravel()      # column-major
-            out[i, 16:32] = normal.T.ravel()
-            mat = obj.material
-            out[i, 32:35] = mat.diffuse
-            out[i, 36:39] = mat.specular
-            out[i, 39] = mat.shininess
-            info = np.array([self.roots[i], int(np.linalg.det(m[:3, :3]) < 0), 0, 0], dtype=np.int32)
-            out[i, 40:44] = info.view(np.float32)
+            normal[:3, :3] = np.linalg.inv(g[:3, :3]).T
+            out[k, 0:16] = np.linalg.inv(g).T.ravel()      # column-major
+            out[k, 16:32] = normal.T.ravel()
+            info = np.array([self.roots[k], int(np.linalg.det(g[:3, :3]) < 0), 0, 0], dtype=np.int32)
+            out[k, 32:36] = info.view(np.float32)
         return out
 
     def set_frame(self, frame: int) -> None:
-        """Upload the object transforms of a frame (cheap; only when the frame changes)."""
+        """Upload the group transforms of a frame (cheap; only when the frame changes)."""
         if frame != self.frame:
-            self.objects.write(self.object_records(frame).tobytes())
+            self.group_buffer.write(self.group_records(frame).tobytes())
             self.frame = frame
 
     def bind(self) -> None:
         self.nodes.bind_to_storage_buffer(BVH_NODE_BUFFER)
         self.triangles.bind_to_storage_buffer(BVH_TRIANGLE_BUFFER)
         self.normals.bind_to_storage_buffer(BVH_NORMAL_BUFFER)
-        self.objects.bind_to_storage_buffer(BRT_OBJECT_BUFFER)
-
-    def triangle_of_slot(self, obj: np.ndarray, slot: np.ndarray) -> np.ndarray:
-        """Mesh triangle index of global leaf slots (-1 stays -1)."""
-        out = np.full(len(slot), -1, dtype=np.int64)
-        for i, order in enumerate(self.orders):
-            sel = (obj == i) & (slot >= 0)
-            out[sel] = order[slot[sel] - self.slot_base[i]]
-        return out
+        self.materials.bind_to_storage_buffer(BRT_MATERIAL_BUFFER)
+        self.group_buffer.bind_to_storage_buffer(BRT_GROUP_BUFFER)
 
     def release(self):
-        for name in ("nodes", "triangles", "normals", "objects"):
+        for name in ("nodes", "triangles", "normals", "materials", "group_buffer"):
             buf = getattr(self, name, None)
             if buf is not None:
                 buf.release()
@@ -202,7 +238,7 @@ class RayTracer:
 
     def trace_rays(self, origins, dirs, t_min: float, t_max: float) -> dict:
         """Nearest hits of world-space rays (K, 3) with t in [t_min, t_max): t (inf: miss),
-        obj, tri (mesh triangle index), front (bool)."""
+        obj (scene object), tri (that object's mesh triangle), front (bool); -1 for a miss."""
         k = len(origins)
         rays = np.zeros((k, 2, 4), dtype=np.float32)
         rays[:, 0, :3], rays[:, 1, :3] = origins, dirs
@@ -224,9 +260,10 @@ class RayTracer:
             ray_buf.release()
             hit_buf.release()
         t = raw[:, 0].view(np.float32).astype(np.float64)
-        obj, slot = raw[:, 1].astype(np.int64), raw[:, 2].astype(np.int64)
-        return {"t": np.where(slot >= 0, t, np.inf), "obj": obj, "tri": self.bvh.triangle_of_slot(obj, slot),
-                "front": raw[:, 3] != 0}
+        slot = raw[:, 2].astype(np.int64)
+        hit = slot >= 0
+        return {"t": np.where(hit, t, np.inf), "obj": np.where(hit, self.bvh.slot_object[slot], -1),
+                "tri": np.where(hit, self.bvh.slot_triangle[slot], -1), "front": raw[:, 3] != 0}
 
     def release(self):
         if self.prog is None:
