@@ -47,6 +47,7 @@ def batch_params(args, scene, display, rig) -> dict:
         "display": display.name,
         "display_sha256": file_sha256(source) if source is not None and source.is_file() else None,
         "method": args.method, "fill": args.fill, "save_views": bool(args.save_views),
+        "fit": bool(getattr(args, "fit", False)),
         "rig": {"views": rig.views, "refs": rig.refs, "zero_parallax": rig.zero_parallax,
                 "viewing_angle": rig.viewing_angle, "spacing": rig.spacing, "view_size": list(rig.view_size)},
     }
@@ -107,7 +108,7 @@ def run(args) -> int:
     if args.resume and args.force:
         raise HrtglError("--resume and --force: give one (--resume continues a batch, --force starts it over)")
     out = Path(args.out) if args.out else Path("out") / scene.name
-    # everything that can be refused is checked before a GL context exists
+    # inputs, rig, display and output folder are checked before a GL context exists
     rig = resolve_rig(scene, display, **rig_overrides(args))
     display.check_views(rig.views)
     names = {f: output_names(scene.name, f, len(frames), rig.views, rig.view_size) for f in frames}
