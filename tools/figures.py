@@ -43,13 +43,14 @@ def main():
     zimg[drawn] = (z[drawn] - z[drawn].min()) / max(np.ptp(z[drawn]), 1e-9)
     zimg[~drawn] = 1.0
     normal = np.where(drawn[..., None], gbuf["normal"][0] * 0.5 + 0.5, 0.0)
-    # crop of the panel at its centre, enlarged so the subpixel stripes show
+    # a crop of the panel over the object, shown enlarged so that the subpixel stripes show
     ph, pw = panel.shape[:2]
-    crop = panel[ph // 2 - 45: ph // 2 + 45, pw // 2 - 80: pw // 2 + 80]
+    cy, cx = int(ph * 0.38), int(pw * 0.42)
+    crop = panel[cy - 45: cy + 45, cx - 80: cx + 80]
     fig, axes = plt.subplots(1, 5, figsize=(20, 3.6))
     tiles = [
         (views[rig.ref_views[0]], f"1. reference view {rig.ref_views[0]}, shaded"),
-        (zimg, "1. its depth G-buffer (near dark)"),
+        (zimg, "1. its depth G-buffer (near dark; with guard band)"),
         (normal, "1. its normal G-buffer"),
         (views[view], f"2+3. dense view {view} of {rig.views}, shaded"),
         (crop, "4. panel crop (160x90 px, interleaved)"),
