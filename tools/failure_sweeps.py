@@ -108,7 +108,7 @@ def chart(rows: list[dict], flicker: dict | None, path: Path) -> None:
             bad = unfilled > 0
             if bad.any():
                 ax.plot(x[bad], y[bad], "x", color="red", ms=8)
-        ax.set_xscale(scale) if scale != "symlog" else ax.set_xscale("symlog", linthresh=1.0)
+        ax.set_xscale(scale) if scale != "symlog" else ax.set_xscale("symlog", linthresh=1e-3)
         ax.set_xlabel(xlabel)
         ax.set_ylabel("PSNR vs ECVIR (dB, all views)")
         ax.grid(alpha=0.3)
@@ -141,23 +141,24 @@ def main() -> int:
     ap.add_argument("--view-size", type=view_size, default=(256, 192))
     ap.add_argument("--frames", type=int, default=30)
     ap.add_argument("--scenes", default=",".join(SHIPPED), help="flicker scenes (comma-separated)")
-    ap.add_argument("--only", choices=("sweeps", "flicker"))
+    ap.add_argument("--only", choices=("sweeps", "flicker", "chart"),
+                    help="run one part (the other part's JSON in --out, if any, is charted too)")
     ap.add_argument("--out", default=str(ROOT / "docs"))
     args = ap.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    ctx = create_context()
-    meta = {"renderer": renderer_string(ctx), "cpu_count": cpu_count(), "commit": git_commit(),
+    ctx = create_context() if args.only != "chart" else None
+    meta = {"renderer": renderer_string(ctx) if ctx else None, "cpu_count": cpu_count(), "commit": git_commit(),
             "views": args.views, "view_size": list(args.view_size), "command": sys.argv}
     rows = flick = None
     sweeps_json, flicker_json = out / "failure_sweeps.json", out / "flicker.json"
-    if args.only != "flicker":
+    if args.only in (None, "sweeps"):
         log("sweeps")
         rows = run_sweeps(ctx, args.views, tuple(args.view_size))
         write_json(sweeps_json, dict(meta, rows=rows))
     elif sweeps_json.exists():
         rows = json.loads(sweeps_json.read_text())["rows"]
-    if args.only != "sweeps":
+    if args.only in (None, "flicker"):
         log("flicker")
         flick = run_flicker(ctx, args.scenes.split(","), args.views, tuple(args.view_size), args.frames)
         write_json(flicker_json, dict(meta, frames=args.frames, scenes=flick))
@@ -177,7 +178,8 @@ def main() -> int:
         for name, res in flick.items():
             print(f"flicker {name}: " + ", ".join(f"{m} {v:.3f}" for m, v in res["flicker"].items())
                   + " | ratio " + ", ".join(f"{m} {v:.3f}" for m, v in res["ratio"].items()))
-    ctx.release()
+    if ctx is not None:
+        ctx.release()
     return 0
 
 
