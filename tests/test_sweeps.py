@@ -66,9 +66,10 @@ def test_angle_sweep_psnr_falls_smoothly(knot_renderer):
             # from 10 degrees on (0 is no warp at all): falls overall, and smoothly: at 64x48
             # one-pixel silhouette differences move PSNR by up to ~1 dB between neighbouring
             # angles (measured +0.7 dB from 10 to 20 degrees), so up by at most 1 dB, and no
-            # cliff: down by at most 6 dB per step (measured at most 5.0, 90 -> 120 degrees)
+            # cliff: at most 0.3 dB lost per degree (measured at most 0.2, 90 -> 120 degrees)
             steps = np.diff(p[1:])
-            assert np.all(steps <= 1.0) and np.all(steps >= -6.0), (method, fill, np.round(p, 2))
+            slopes = steps / np.diff(angles[1:])
+            assert np.all(steps <= 1.0) and np.all(slopes >= -0.3), (method, fill, np.round(p, 2))
             assert p[-1] < p[1] - 5.0, (method, fill, np.round(p, 2))
 
 
