@@ -5,10 +5,12 @@ the camera math keeps its invariants (ZPP points project identically, the dispar
 formula, symmetric offsets, Eq. 2) over random cameras and rigs. No GL here."""
 from __future__ import annotations
 
+import atexit
 import copy
 import json
 import math
 import os
+import shutil
 import tempfile
 import tomllib
 from pathlib import Path
@@ -24,6 +26,7 @@ from hrtgl.meshes import build_mesh
 from hrtgl.scene import PRIMITIVES, Camera, Scene, load_scene, primitive_triangles
 
 WORK = Path(tempfile.mkdtemp(prefix="hrtgl-props-"))
+atexit.register(shutil.rmtree, WORK, True)
 # Reproducible in the suite (derandomize); HRTGL_EXPLORE=K runs K times as many random examples.
 EXPLORE = int(os.environ.get("HRTGL_EXPLORE", "0"))
 SETTINGS = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow], database=None,
