@@ -1,6 +1,6 @@
 #version 430
 // BRT, backward ray tracing (the seed's Table 3 baseline): one primary ray per sample,
-// nearest hit through per-object BVHs (hrtgl/bvh.py), shaded with the shared Blinn-Phong.
+// nearest hit through the scene's BVHs (hrtgl/bvh.py), shaded with the shared Blinn-Phong.
 //
 // BRT_MODE == BRT_PANEL: one invocation per panel pixel; each of its three subpixels finds
 //   its view (Eq. 11, common_interleave.glsl) and the view pixel it samples, and traces
@@ -165,7 +165,9 @@ vec3 shade_pixel(int n, ivec2 px) {
     vec4 n0 = normal_at(3 * hit.tri);
     Material mat = materials[floatBitsToInt(n0.w)];
     float w0 = 1.0 - hit.uv.x - hit.uv.y;
-    vec3 n_group = w0 * n0.xyz + hit.uv.x * normal_at(3 * hit.tri + 1).xyz + hit.uv.y * normal_at(3 * hit.tri + 2).xyz;
+    // forward.frag's interpolated normal_matrix * normal (the model part is already applied)
+    vec3 n_group = w0 * n0.xyz + hit.uv.x * normal_at(3 * hit.tri + 1).xyz
+                 + hit.uv.y * normal_at(3 * hit.tri + 2).xyz;
     vec3 normal = safe_normalize(mat3(groups[hit.group].normal_matrix) * n_group, vec3(0.0, 1.0, 0.0));
     normal = hit.front ? normal : -normal;
     return blinn_phong(eye + d * hit.t, normal, eye, mat.kd.rgb, mat.ks.rgb, mat.ks.w);

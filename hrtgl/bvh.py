@@ -8,15 +8,15 @@ directly).
 
 The build is level-synchronous and vectorized: every node of one tree level is
 split in the same few numpy passes, and the triangles are partitioned with
-prefix sums (stable, so each node's triangles stay in Morton order), so 1.5 M
-triangles take seconds, not minutes. Nodes of more than SAH_MIN triangles split
-by binned SAH (surface area heuristic) evaluated on a sample of their
-triangles; smaller ones at the highest differing bit of their Morton codes
-(LBVH). Nodes that cannot be split that way, or that would make the tree
+prefix sums (stable, so each node's triangles stay in Morton order), so the
+city's 1.5 M triangles take 7-34 s on two shared cores, not many minutes.
+Nodes of more than SAH_MIN triangles split by binned SAH (surface area
+heuristic) evaluated on a sample of their triangles; smaller ones at the
+highest differing bit of their Morton codes (LBVH). Nodes that cannot be split that way, or that would make the tree
 deeper than ``max_depth``, split at their median instead, so the depth (and the
 shader's traversal stack) is bounded.
 
-Layout (what the shader reads): node i has bounds ``lo[i]``, ``hi[i]`` and
+Layout (trace.py packs it into the shader's 32-byte node records): node i has bounds ``lo[i]``, ``hi[i]`` and
 ``count[i]``; an inner node (count 0) has its two children at ``first[i]`` and
 ``first[i] + 1``; a leaf has ``count[i]`` triangles starting at ``first[i]`` in
 ``order`` (the mesh's triangle index of each leaf slot).

@@ -1,6 +1,7 @@
 """BRT, backward ray tracing (the seed's Table 3 baseline): one primary ray per panel
-subpixel, through the view that subpixel shows, traced through BVHs (one per motion group) built
-once per scene on the CPU (hrtgl/bvh.py) and shaded with the shared Blinn-Phong.
+subpixel, through the view that subpixel shows, traced through BVHs (one per motion
+group) built once per scene on the CPU (hrtgl/bvh.py) and shaded with the shared
+Blinn-Phong.
 No view is ever rendered: the cost grows with the panel's subpixels, not the view count.
 
 Stages (r.timings): 'bvh' (only in the frame that builds the scene's BVHs), 'trace'
