@@ -448,8 +448,12 @@ class Bench:
                 pairs = self._keys(job, disp_id)
                 keys += [k for _, k in pairs]
                 todo.append((job, disp_id, pairs))
-            self.results.data["sweeps"][name] = {"keys": list(dict.fromkeys(keys)), "run": self.run_id,
-                                                 "settings": settings_json(self.settings)}
+            # a sweep's tables and charts show what every run of it in this folder measured
+            # (e.g. `table3 --methods brt` adds a column); --force starts over
+            prev = self.results.data["sweeps"].get(name, {})
+            self.results.data["sweeps"][name] = {
+                "keys": list(dict.fromkeys(prev.get("keys", []) + keys)),
+                "runs": prev.get("runs", []) + [{"run": self.run_id, "settings": settings_json(self.settings)}]}
         self.results.save()
         # every measurement once, grouped by (scene, display) so each scene loads once
         groups: dict[tuple, dict] = {}
