@@ -9,7 +9,7 @@ directly).
 The build is level-synchronous and vectorized: every node of one tree level is
 split in the same few numpy passes, and the triangles are partitioned with
 prefix sums (stable, so each node's triangles stay in Morton order), so the
-city's 1.5 M triangles take 7-34 s on two shared cores, not many minutes.
+city's 1.5 M triangles take 4-5 s (up to 34 s on a loaded machine), not minutes.
 Nodes of more than SAH_MIN triangles split by binned SAH (surface area
 heuristic) evaluated on a sample of their triangles; smaller ones at the
 highest differing bit of their Morton codes (LBVH). Nodes that cannot be split that way, or that would make the tree
