@@ -6,7 +6,7 @@ from pathlib import Path
 
 from .. import __version__
 from ..errors import HrtglError
-from .common import add_scene_args, cpu_count, git_commit, load_inputs, positive_int, rig_overrides
+from .common import add_scene_args, cpu_count, git_commit, load_inputs, positive_int, rig_overrides, rig_record
 
 
 def add_parser(sub):
@@ -45,9 +45,7 @@ def run(args) -> int:
     record = {
         "hrtgl": __version__, "commit": git_commit(), "command": sys.argv,
         "scene": str(scene.path), "display": display.name, "method": args.method, "fill": args.fill,
-        "rig": {"views": rig.views, "refs": rig.refs, "ref_views": list(rig.ref_views),
-                "zero_parallax": rig.zero_parallax, "viewing_angle": rig.viewing_angle,
-                "spacing": rig.spacing, "view_size": list(rig.view_size)},
+        "rig": rig_record(rig),
         "panel_size": list(display.size), "frame_range": [frames.start, frames.stop],
         "client_cpu_count": cpu_count(),
     }

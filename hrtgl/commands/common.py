@@ -101,6 +101,13 @@ def load_inputs(args):
     return scene, display
 
 
+def rig_record(rig) -> dict:
+    """The resolved rig as written to render.json / compare --json."""
+    return {"views": rig.views, "refs": rig.refs, "ref_views": list(rig.ref_views),
+            "zero_parallax": rig.zero_parallax, "viewing_angle": rig.viewing_angle,
+            "spacing": rig.spacing, "view_size": list(rig.view_size)}
+
+
 def cpu_count() -> int:
     return os.cpu_count() or 1
 

@@ -9,7 +9,8 @@ from pathlib import Path
 from ..metrics import count_nonfinite, psnr_per_view
 from ..output import write_json
 from ..renderer import Renderer
-from .common import add_scene_args, cpu_count, frame_range, git_commit, load_inputs, positive_int, rig_overrides
+from .common import (add_scene_args, cpu_count, frame_range, git_commit, load_inputs, positive_int, rig_overrides,
+                     rig_record)
 
 
 def add_parser(sub):
@@ -72,9 +73,7 @@ def run(args) -> int:
         if args.json:
             write_json(Path(args.json), {
                 "scene": str(scene.path), "display": display.name, "method": args.method, "fill": args.fill,
-                "rig": {"views": rig.views, "refs": rig.refs, "ref_views": list(rig.ref_views),
-                        "zero_parallax": rig.zero_parallax, "viewing_angle": rig.viewing_angle,
-                        "view_size": list(rig.view_size)},
+                "rig": rig_record(rig),
                 "renderer": r.renderer_string, "cpu_count": cpu_count(), "commit": git_commit(),
                 "command": sys.argv, "frames": results})
     return 0

@@ -11,7 +11,8 @@ from ..errors import HrtglError
 from ..output import (file_sha256, make_quilt, prepare_out_dir, quilt_grid, quilt_name, refuse_overwrite,
                       remove_stale_temps, verify_png, write_json, write_png)
 from ..renderer import Renderer
-from .common import add_scene_args, cpu_count, frame_range, git_commit, load_inputs, positive_int, rig_overrides
+from .common import (add_scene_args, cpu_count, frame_range, git_commit, load_inputs, positive_int, rig_overrides,
+                     rig_record)
 
 
 def add_parser(sub):
@@ -133,9 +134,7 @@ def run(args) -> int:
     record = {
         "hrtgl": __version__, "commit": git_commit(), "command": sys.argv,
         "scene": str(scene.path), "display": display.name, "method": args.method, "fill": args.fill,
-        "rig": {"views": rig.views, "refs": rig.refs, "ref_views": list(rig.ref_views),
-                "zero_parallax": rig.zero_parallax, "viewing_angle": rig.viewing_angle,
-                "spacing": rig.spacing, "view_size": list(rig.view_size)},
+        "rig": rig_record(rig),
         "panel_size": list(display.size), "renderer": None, "cpu_count": cpu_count(),
         "params": params, "frames": [],
     }
