@@ -3,7 +3,8 @@
 
 For each scene: ECVIR's views once, then HRT's views with the linear (seed Eq. 5) and the
 background fill; PSNR (8-bit RGB, all pixels) per view, the mean and worst over all views and
-over the new (non-reference) views, unfilled dense pixels and non-finite G-buffer values.
+over the new (non-reference) views, unfilled dense pixels, non-finite G-buffer values, and the share
+of the squared error that is background leaking into disocclusions.
 Writes docs/quality.json (raw per-view numbers) and docs/quality.md (the table README quotes).
 
     .venv/bin/python tools/quality_table.py [--display seed-8k] [--views 100] [--view-size 1024x768]
@@ -35,6 +36,21 @@ SHIPPED = ["knot", "bumpy", "city", "spheres", "deep", "materials"]
 FILLS = ("linear", "background")
 
 
+def background_leak(views: np.ndarray, truth: np.ndarray, background) -> float:
+    """Share of the squared error in pixels where the method shows the background colour
+    (within 1/255) and ECVIR a surface: background samples that filled a disocclusion."""
+    bg = np.round(np.asarray(background, dtype=np.float64) * 255).astype(np.int16)
+    total = leak = 0.0
+    for v, t in zip(views, truth):   # one view at a time: 100 views of 1024x768 as int16 is 0.5 GB
+        v, t = v.astype(np.int16), t.astype(np.int16)
+        se = ((v - t).astype(np.float64) ** 2).mean(-1)
+        shows_bg = np.abs(v - bg).max(-1) <= 1
+        truth_bg = np.abs(t - bg).max(-1) <= 1
+        total += se.sum()
+        leak += se[shows_bg & ~truth_bg].sum()
+    return leak / total if total > 0 else 0.0
+
+
 def measure(ctx, scene_name: str, display, views: int, size, refs: int) -> dict:
     scene = load_scene(ROOT / "scenes" / f"{scene_name}.toml")
     with Renderer(scene, display, ctx=ctx, views=views, view_size=size, refs=refs) as r:
@@ -43,27 +59,32 @@ def measure(ctx, scene_name: str, display, views: int, size, refs: int) -> dict:
         row = {"scene": scene_name, "ref_views": list(r.rig.ref_views)}
         for fill in FILLS:
             r.set_fill(fill)
-            p = psnr_per_view(r.views(0, method="hrt"), truth)
+            views = r.views(0, method="hrt")
+            p = psnr_per_view(views, truth)
             row[fill] = {"psnr": [round(float(v), 3) for v in p],
                          "mean": float(p.mean()), "worst": float(p.min()), "worst_view": int(p.argmin()),
                          "mean_new": float(p[new].mean()) if len(new) else None,
                          "unfilled": int(r.dense_stats()["unfilled"]),
-                         "nonfinite": count_nonfinite(r.gbuffers())}
+                         "nonfinite": count_nonfinite(r.gbuffers()),
+                         "background_leak": background_leak(views, truth, r.scene.background)}
         return row
 
 
 def table(rows: list[dict], meta: dict) -> str:
     lines = [f"HRT against ECVIR, {meta['views']} views of {meta['view_size'][0]}x{meta['view_size'][1]}, "
              f"{meta['refs']} references, {meta['display']} panel; PSNR in dB over all views (new views: "
-             f"the non-reference ones); {meta['renderer']}, commit {meta['commit']}.", "",
+             f"the non-reference ones); unfilled, non-finite and background leak (the share of the squared error "
+             f"in pixels that show the background colour where ECVIR shows a surface) as linear / background "
+             f"fill; {meta['renderer']}, commit {meta['commit']}.", "",
              "| scene | linear mean | linear worst | linear mean (new views) | background mean | "
-             "background worst | background mean (new views) | unfilled | non-finite |",
-             "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "background worst | background mean (new views) | unfilled | non-finite | background leak |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for row in rows:
         lin, bg = row["linear"], row["background"]
         cells = [f"{lin['mean']:.2f}", f"{lin['worst']:.2f}", f"{lin['mean_new']:.2f}",
                  f"{bg['mean']:.2f}", f"{bg['worst']:.2f}", f"{bg['mean_new']:.2f}",
-                 f"{lin['unfilled']} / {bg['unfilled']}", f"{lin['nonfinite']} / {bg['nonfinite']}"]
+                 f"{lin['unfilled']} / {bg['unfilled']}", f"{lin['nonfinite']} / {bg['nonfinite']}",
+                 f"{100 * lin['background_leak']:.0f} % / {100 * bg['background_leak']:.0f} %"]
         lines.append(f"| {row['scene']} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
