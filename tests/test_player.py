@@ -53,7 +53,9 @@ refs = 4
 
 @contextmanager
 def xvfb(width: int, height: int):
-    """An Xvfb server with one WxHx24 screen on a free display number; yields ':N'."""
+    """An Xvfb server with one WxHx24 screen on a free display number; yields ':N'.
+    -noreset: an X server resets when its last client disconnects, and a client connecting
+    during the reset is refused (the robust scenario closes one player and opens another)."""
     exe = shutil.which("Xvfb")
     if exe is None:
         pytest.fail("Xvfb is not installed: the player tests need it (tools/setup installs the Debian "
@@ -61,7 +63,7 @@ def xvfb(width: int, height: int):
     read_fd, write_fd = os.pipe()
     log = tempfile.TemporaryFile()
     proc = subprocess.Popen([exe, "-displayfd", str(write_fd), "-screen", "0", f"{width}x{height}x24",
-                             "-nolisten", "tcp"], pass_fds=(write_fd,), stdout=log, stderr=log)
+                             "-nolisten", "tcp", "-noreset"], pass_fds=(write_fd,), stdout=log, stderr=log)
     os.close(write_fd)
     try:
         ready, _, _ = select.select([read_fd], [], [], 30)
