@@ -11,6 +11,9 @@
 #define REF_MASK ((1u << REF_BITS) - 1u)
 #define DEPTH_MAX ((1u << DEPTH_BITS) - 1u)
 #define EMPTY_KEY 0xFFFFFFFFu
+// A background sample that the free-space test could not prove (freespace.comp): the
+// background key with source column X_MASK, which no real sample has.
+#define UNPROVEN_KEY ((DEPTH_MAX << (REF_BITS + X_BITS)) | X_MASK)
 
 uint depth_bin(float z, float near, float far) {
     float q = log(z / near) / log(far / near);

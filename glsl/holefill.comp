@@ -10,7 +10,8 @@
 //   between two pixels of one surface it interpolates as above.
 // One invocation per (row, view), one pass over the row; 8 bytes per dense pixel:
 // the key (r32ui) and the link (r32ui: signed offset to the partner << 16 | weight).
-// On entry the link image holds the other references' ranked keys (reproject.comp). A
+// On entry the link image holds the other references' ranked keys (reproject.comp, less
+// the background samples freespace.comp could not prove; their keys are UNPROVEN_KEY). A
 // pixel takes the nearest of them where the target's nearest reference left it empty,
 // or where that reference saw only a surface farther than theirs and nothing as near
 // within 2 pixels (an occluder outside its frame; not a silhouette that the references
@@ -56,6 +57,15 @@ uint make_link(int offset, float t) {
     return (uint(offset) << 16) | uint(clamp(round(t * 65535.0), 1.0, 65534.0));
 }
 
+uint load_key(int x, int y, int v, inout bool unproven) {
+    uint key = imageLoad(dense_keys, ivec3(x, y, v)).r;
+    if (key == UNPROVEN_KEY) {
+        unproven = true;
+        return EMPTY_KEY;
+    }
+    return key;
+}
+
 void fill_run(int y, int v, int start, int end, int left, int right) {
     // pixels start .. end-1 are holes; left / right: the reached pixels around them, or -1
     uint kl = left >= 0 ? imageLoad(dense_keys, ivec3(left, y, v)).r : EMPTY_KEY;
@@ -99,12 +109,14 @@ void main() {
     int v = row / VIEW_H;
     int left = -1;
     uint holes_here = 0u;
-    // the nearest reference's keys at x - 2 .. x + 2, as reproject.comp left them
+    // the nearest reference's keys at x - 2 .. x + 2, as reproject.comp and
+    // freespace.comp left them (an unproven background sample counts as empty)
     uint before2 = EMPTY_KEY, before1 = EMPTY_KEY;
-    uint here = imageLoad(dense_keys, ivec3(0, y, v)).r;
-    uint after1 = VIEW_W > 1 ? imageLoad(dense_keys, ivec3(1, y, v)).r : EMPTY_KEY;
+    bool unproven = false;
+    uint here = load_key(0, y, v, unproven);
+    uint after1 = VIEW_W > 1 ? load_key(1, y, v, unproven) : EMPTY_KEY;
     for (int x = 0; x < VIEW_W; ++x) {
-        uint after2 = x + 2 < VIEW_W ? imageLoad(dense_keys, ivec3(x + 2, y, v)).r : EMPTY_KEY;
+        uint after2 = x + 2 < VIEW_W ? load_key(x + 2, y, v, unproven) : EMPTY_KEY;
         // read before this pixel's link is written: runs are written only behind x
         uint ranked = imageLoad(dense_links, ivec3(x, y, v)).r;
         uint other = EMPTY_KEY;
@@ -135,6 +147,14 @@ void main() {
         } else {
             holes_here += 1u;
         }
+    }
+    if (left < 0 && unproven) {
+        // nothing but unproven background in this row: that is all there is to show
+        for (int x = 0; x < VIEW_W; ++x) {
+            imageStore(dense_keys, ivec3(x, y, v), uvec4(UNPROVEN_KEY));
+            imageStore(dense_links, ivec3(x, y, v), uvec4(0u));
+        }
+        left = VIEW_W - 1;
     }
     if (left < VIEW_W - 1) fill_run(y, v, left + 1, VIEW_W, left, -1);
     if (holes_here > 0u) atomicAdd(holes, holes_here);

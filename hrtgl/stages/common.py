@@ -22,6 +22,7 @@ REF_OF_RANK_BUFFER = 2
 COL_PHASE_BUFFER = 3
 ROW_PHASE_BUFFER = 4
 STATS_BUFFER = 5
+BOUNDS_BUFFER = 6
 # image units
 KEY_IMAGE = 0
 LINK_IMAGE = 1
@@ -37,6 +38,7 @@ UNIT_REF_COLOR = 6  # DIBR: the shaded reference views
 
 REPROJECT_WG = (64, 1)
 HOLEFILL_WG = 64
+BOUNDS_BLOCK = 16  # reference columns per block minimum of the free-space test
 FILL_MODES = {"linear": 0, "background": 1}
 SAME_SURFACE = 0.02  # relative depth difference under which two hole neighbours are one surface
 CRACK_SURFACE = 0.1  # ... under which the two sides of a crack are one (possibly slanted) surface
@@ -56,7 +58,7 @@ def defines(**extra) -> dict:
     d = {
         "VIEW_BUFFER": VIEW_BUFFER, "RANK_BUFFER": RANK_BUFFER, "REF_OF_RANK_BUFFER": REF_OF_RANK_BUFFER,
         "COL_PHASE_BUFFER": COL_PHASE_BUFFER, "ROW_PHASE_BUFFER": ROW_PHASE_BUFFER,
-        "STATS_BUFFER": STATS_BUFFER, "KEY_IMAGE": KEY_IMAGE, "LINK_IMAGE": LINK_IMAGE,
+        "STATS_BUFFER": STATS_BUFFER, "BOUNDS_BUFFER": BOUNDS_BUFFER, "KEY_IMAGE": KEY_IMAGE, "LINK_IMAGE": LINK_IMAGE,
         "PHASE_EPS": float(PHASE_EPS),
         "FILL_LINEAR": FILL_MODES["linear"], "FILL_BACKGROUND": FILL_MODES["background"],
         "SAME_SURFACE": float(SAME_SURFACE), "RESAMPLE_SAME_SURFACE": float(RESAMPLE_SAME_SURFACE),

@@ -14,7 +14,7 @@ import numpy as np
 
 from .. import gl
 from ..errors import HrtglError
-from .common import (CRACK_SURFACE, FILL_MODES, HOLEFILL_WG, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, RANK_BUFFER, REF_OF_RANK_BUFFER, REPROJECT_WG,
+from .common import (BOUNDS_BLOCK, BOUNDS_BUFFER, CRACK_SURFACE, FILL_MODES, HOLEFILL_WG, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, RANK_BUFFER, REF_OF_RANK_BUFFER, REPROJECT_WG,
                      STATS_BUFFER, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_DEPTH, barrier, defines,
                      set_camera, set_uniform)
 
@@ -97,8 +97,14 @@ class DenseViews:
                      SAME_SURFACE_BINS=same_surface_bins(layout, cam.near, cam.far, SAME_SURFACE),
                      CRACK_SURFACE_BINS=same_surface_bins(layout, cam.near, cam.far, CRACK_SURFACE),
                      WG_X=REPROJECT_WG[0], WG_Y=REPROJECT_WG[1], **layout.defines())
+        # references are at most twice the view width (cameras.guard_pixels caps the guard band)
+        self.bounds_stride = 2 + math.ceil(2 * w / BOUNDS_BLOCK) + 1   # row min, row max, block mins
+        extra.update(BOUNDS_BLOCK=BOUNDS_BLOCK, BOUNDS_STRIDE=self.bounds_stride)
         self.reproject = programs.compute("reproject.comp", defines(**extra))
         self.holefill = programs.compute("holefill.comp", defines(**dict(extra, WG_X=HOLEFILL_WG)))
+        self.depthbounds = programs.compute("depthbounds.comp", defines(**dict(extra, WG_X=HOLEFILL_WG)))
+        self.freespace = programs.compute("freespace.comp", defines(**dict(extra, WG_X=HOLEFILL_WG)))
+        self.bounds_buffer = ctx.buffer(reserve=4 * self.refs * h * self.bounds_stride)
         self.keys = ctx.texture_array((w, h, self.views), 1, dtype="u4")
         self.links = ctx.texture_array((w, h, self.views), 1, dtype="u4")
         for tex in (self.keys, self.links):
@@ -107,15 +113,18 @@ class DenseViews:
         self.rank_buffer = ctx.buffer(ranks.astype(np.uint32).tobytes())
         self.ref_of_rank_buffer = ctx.buffer(np.argsort(ranks, axis=1).astype(np.uint32).tobytes())
         self.stats_buffer = ctx.buffer(reserve=8)
-        set_uniform(self.reproject, "ref_view", np.asarray(rig.ref_views, dtype=np.int32))
+        for prog in (self.reproject, self.freespace):
+            set_uniform(prog, "ref_view", np.asarray(rig.ref_views, dtype=np.int32))
 
     def run(self, depth_glo: int, cams, timer) -> None:
         """Clear, reproject, fill, from the references' depth array ``depth_glo``.
         ``cams``: the current camera array (d_h and spacing may change between frames
         without reallocating anything)."""
         w, h = self.size
-        set_camera(self.reproject, cams)
-        set_uniform(self.reproject, "px_per_unit", float(w / cams.zpp_width))
+        for prog in (self.reproject, self.freespace, self.depthbounds):
+            set_camera(prog, cams)
+            set_uniform(prog, "px_per_unit", float(w / cams.zpp_width))
+            set_uniform(prog, "ref_depth", UNIT_REF_DEPTH)
         with timer.stage("clear"):
             gl.clear_texture_u32(self.keys.glo, EMPTY_KEY)
             gl.clear_texture_u32(self.links.glo, EMPTY_KEY)
@@ -130,6 +139,18 @@ class DenseViews:
             self.reproject.run(math.ceil(cams.ref_size[0] / gx), math.ceil(h / gy), self.refs)
             barrier(self.ctx, "image")
         with timer.stage("holefill"):
+            if cams.ref_size[0] > 2 * w + BOUNDS_BLOCK:
+                raise HrtglError(f"reference width {cams.ref_size[0]} beyond the depth bounds' room "
+                                 f"(2 x {w}); cameras.guard_pixels must cap the guard band")
+            gl.bind_texture_array(UNIT_REF_DEPTH, depth_glo)
+            self.bounds_buffer.bind_to_storage_buffer(BOUNDS_BUFFER)
+            self.depthbounds.run(math.ceil(h * self.refs / HOLEFILL_WG), 1, 1)
+            barrier(self.ctx, "storage")
+            self.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
+            self.links.bind_to_image(LINK_IMAGE, read=True, write=True)
+            self.ref_of_rank_buffer.bind_to_storage_buffer(REF_OF_RANK_BUFFER)
+            self.freespace.run(math.ceil(w / HOLEFILL_WG), h, self.views)
+            barrier(self.ctx, "image")
             self.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
             self.links.bind_to_image(LINK_IMAGE, read=True, write=True)
             self.stats_buffer.bind_to_storage_buffer(STATS_BUFFER)
@@ -159,7 +180,9 @@ class DenseViews:
         if self.keys is not None:
             self.programs.put(self.reproject)
             self.programs.put(self.holefill)
-        for name in ("keys", "links", "rank_buffer", "ref_of_rank_buffer", "stats_buffer"):
+            self.programs.put(self.depthbounds)
+            self.programs.put(self.freespace)
+        for name in ("keys", "links", "rank_buffer", "ref_of_rank_buffer", "stats_buffer", "bounds_buffer"):
             obj = getattr(self, name, None)
             if obj is not None:
                 obj.release()

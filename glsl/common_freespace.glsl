@@ -1,0 +1,107 @@
+// Free-space test for background samples (stage 2b, freespace.comp).
+// A background sample ("nothing drawn", moved as if infinitely far) only says that its
+// reference's ray met nothing. The target pixel's own ray may still meet a surface that
+// no reference saw (a disocclusion): the floor seen through a ring, say. The background
+// is accepted only where some reference sees past every point of the target's ray.
+//
+// A point at view depth z on the ray of target pixel centre X projects into reference r
+// at u(z) = X - D + D * d_h / z (target-pixel units, D = (x_target - x_ref) * W / w_zpp),
+// so the ray is the row segment from u(inf) = X - D to u(z_lo), z_lo being the nearest
+// depth reference r sees in that row (anything nearer is free). Column by column, the
+// reference must not see a surface nearer than the ray's nearest point in the column
+// (one that crosses the column's stretch of the ray passes within a pixel of it: the
+// target sees it beside this pixel, not here; a silhouette, not an occluder).
+// A per-row, per-block minimum of the references' depth (depthbounds.comp) skips the
+// blocks that are all farther. A ray leaving the reference's frame is not proven.
+// Needs: common_camera.glsl, common_gbuffer.glsl, ref_depth, ref_view, px_per_unit and
+// the bounds buffer.
+
+#define FREE_INF 3.0e38
+
+layout(std430, binding = BOUNDS_BUFFER) readonly buffer Bounds { float bounds[]; };  // [(ref * VIEW_H + y) * BOUNDS_STRIDE]: row min, row max, block mins
+
+float ref_z(int r, int col, int y) {
+    float d = texelFetch(ref_depth, ivec3(col, y, r), 0).r;
+    return d <= 0.0 ? FREE_INF : linear_depth(d, near_plane, far_plane);
+}
+
+// Parameter t = d_h / z along the target ray (0 at infinity): the ray's point at t lies
+// at u = u_inf + D * t in a reference, so a reference column holds one interval of t.
+
+float ray_d(int r, int v) { return (view_offset(v) - view_offset(ref_view[r])) * px_per_unit; }
+
+// Does reference r see every point of the target ray with t in [t0, t1] (0 <= t0 <= t1)?
+bool interval_free(int r, int v, int x, int y, float t0, float t1) {
+    float D = ray_d(r, v);
+    float g = float(ref_guard);
+    float u_inf = float(x) + 0.5 - D;
+    if (abs(D) < 1e-6) {                       // the reference's own ray
+        int c = int(floor(u_inf + g));
+        return c >= 0 && c < ref_size.x && ref_z(r, c, y) >= FREE_INF;
+    }
+    int ca = int(floor(u_inf + D * t0 + g));
+    int cb = int(floor(u_inf + D * t1 + g));
+    if (min(ca, cb) < 0 || max(ca, cb) >= ref_size.x) return false;   // leaves its frame
+    int step = cb >= ca ? 1 : -1;
+    for (int c = ca; ; c += step) {
+        // the nearest point of the interval in column c: its largest t there
+        float edge = (D > 0.0 ? float(c + 1) : float(c)) - g;
+        float t = min((edge - u_inf) / D, t1);
+        if (ref_z(r, c, y) < zero_parallax / t) return false;   // hidden there
+        if (c == cb) return true;
+    }
+    return false;
+}
+
+// Is every point of the target pixel's ray seen free by some reference? The nearest
+// reference walks the ray column by column (skipping blocks that lie wholly behind it);
+// where it cannot see a stretch of the ray, the others are asked about that stretch.
+bool background_seen(int v, int x, int y) {
+    int r0 = int(ref_of_rank[v * N_REFS]);
+    float D = ray_d(r0, v);
+    float g = float(ref_guard);
+    float u_inf = float(x) + 0.5 - D;
+    if (abs(D) < 1e-6) {
+        int c = int(floor(u_inf + g));
+        if (c >= 0 && c < ref_size.x) return ref_z(r0, c, y) >= FREE_INF;
+    }
+    int base = (r0 * VIEW_H + y) * BOUNDS_STRIDE;
+    float z_lo = bounds[base];                              // nearer than this: free in r0
+    float t_hi = z_lo >= FREE_INF ? 0.0 : zero_parallax / z_lo;
+    // farther than any surface the reference sees in this row: assumed empty
+    float t_lo = z_lo >= FREE_INF ? 0.0 : zero_parallax / bounds[base + 1];
+    int c0 = int(floor(u_inf + D * t_lo + g));
+    int c1 = int(floor(u_inf + D * t_hi + g));
+    int step = c1 >= c0 ? 1 : -1;
+    int c = c0;
+    for (int n = 0; n <= 2 * ref_size.x; ++n) {
+        float lo = (D > 0.0 ? float(c) : float(c + 1)) - g;   // column edge nearer u_inf
+        float hi = (D > 0.0 ? float(c + 1) : float(c)) - g;
+        float ta = max((lo - u_inf) / D, t_lo);
+        float tb = min((hi - u_inf) / D, t_hi);
+        bool inside = c >= 0 && c < ref_size.x;
+        bool free_here = false;
+        if (inside) {
+            int b = c / BOUNDS_BLOCK;
+            float z_far = ta <= 0.0 ? FREE_INF : zero_parallax / ta;
+            float b_min = bounds[base + 2 + b];
+            if (b_min >= FREE_INF || b_min > z_far) {      // the rest of this block is free
+                int last = step > 0 ? b * BOUNDS_BLOCK + BOUNDS_BLOCK - 1 : b * BOUNDS_BLOCK;
+                if ((c1 - last) * step <= 0) return true;
+                c = last + step;
+                continue;
+            }
+            free_here = tb <= 0.0 || ref_z(r0, c, y) >= zero_parallax / tb;
+        }
+        if (!free_here) {
+            bool other = false;
+            for (int rank = 1; rank < N_REFS && !other; ++rank) {
+                other = interval_free(int(ref_of_rank[v * N_REFS + rank]), v, x, y, ta, max(ta, tb));
+            }
+            if (!other) return false;
+        }
+        if (c == c1) return true;
+        c += step;
+    }
+    return false;
+}
