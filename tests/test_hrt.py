@@ -48,12 +48,91 @@ def test_too_many_bits_is_an_error():
 # ------------------------------------------------------------------ dense stage vs numpy
 
 
+def background_seen_model(z, cams, rig):
+    """numpy twin of glsl/common_freespace.glsl background_seen (float32 like the GPU):
+    does some reference see every point of target pixel (x, y)'s ray free?"""
+    from hrtgl.stages.common import BOUNDS_BLOCK
+    f = np.float32
+    m, h, rw = z.shape
+    inf = f(3.0e38)
+    rz = np.where(np.isfinite(z), z, np.inf).astype(np.float32)
+    rz = np.where(np.isfinite(rz), rz, inf)
+    row_min = rz.min(axis=2)
+    row_max = np.where(rz < inf, rz, 0).max(axis=2)
+    blocks = [rz[:, :, b:b + BOUNDS_BLOCK].min(axis=2) for b in range(0, rw, BOUNDS_BLOCK)]
+    dh, g = f(rig.zero_parallax), f(cams.guard)
+    ppu = f(rig.view_size[0] / cams.zpp_width)
+    order = np.argsort(cams.reference_ranks(), axis=1)
+    off = lambda n: (f(n) - f(0.5) * f(rig.views - 1)) * f(rig.spacing)
+
+    def ray_d(r, v):
+        return (off(v) - off(rig.ref_views[r])) * ppu
+
+    def interval_free(r, v, x, y, t0, t1):
+        D = ray_d(r, v)
+        u_inf = f(x) + f(0.5) - D
+        if abs(D) < 1e-6:
+            c = int(np.floor(u_inf + g))
+            return 0 <= c < rw and rz[r, y, c] >= inf
+        ca, cb = int(np.floor(u_inf + D * t0 + g)), int(np.floor(u_inf + D * t1 + g))
+        if min(ca, cb) < 0 or max(ca, cb) >= rw:
+            return False
+        step = 1 if cb >= ca else -1
+        for c in range(ca, cb + step, step):
+            edge = f(c + 1 if D > 0 else c) - g
+            t = min((edge - u_inf) / D, t1)
+            if rz[r, y, c] < dh / t:
+                return False
+        return True
+
+    def seen(v, x, y):
+        r0 = int(order[v, 0])
+        D = ray_d(r0, v)
+        u_inf = f(x) + f(0.5) - D
+        if abs(D) < 1e-6:
+            c = int(np.floor(u_inf + g))
+            if 0 <= c < rw:
+                return bool(rz[r0, y, c] >= inf)
+        z_lo = row_min[r0, y]
+        t_hi = f(0) if z_lo >= inf else dh / z_lo
+        t_lo = f(0) if z_lo >= inf else dh / row_max[r0, y]
+        c0, c1 = int(np.floor(u_inf + D * t_lo + g)), int(np.floor(u_inf + D * t_hi + g))
+        step = 1 if c1 >= c0 else -1
+        c = c0
+        for _ in range(2 * rw + 1):
+            lo = f(c if D > 0 else c + 1) - g
+            hi = f(c + 1 if D > 0 else c) - g
+            ta = max((lo - u_inf) / D, t_lo)
+            tb = min((hi - u_inf) / D, t_hi)
+            free_here = False
+            if 0 <= c < rw:
+                b = c // BOUNDS_BLOCK
+                z_far = inf if ta <= 0 else dh / ta
+                if blocks[b][r0, y] >= inf or blocks[b][r0, y] > z_far:
+                    last = b * BOUNDS_BLOCK + BOUNDS_BLOCK - 1 if step > 0 else b * BOUNDS_BLOCK
+                    if (c1 - last) * step <= 0:
+                        return True
+                    c = last + step
+                    continue
+                free_here = tb <= 0 or rz[r0, y, c] >= dh / tb
+            if not free_here and not any(interval_free(int(order[v, k]), v, x, y, ta, max(ta, tb))
+                                         for k in range(1, m)):
+                return False
+            if c == c1:
+                return True
+            c += step
+        return False
+
+    return seen
+
+
 def numpy_dense(z, cams, lay, fill):
     """Reference model of stage 2 from the method notes: forward warp by
     dx * (1 - d_h / z) * W / w_zpp, nearest surface wins (ties: lower reference,
     then lower column); the target's nearest reference first; the others, nearest
     reference first, where it left nothing or saw only something farther with
-    nothing as near within 2 pixels; then the row fill."""
+    nothing as near within 2 pixels; background samples only where the free-space
+    test proves them; then the row fill."""
     from hrtgl.stages.dense import same_surface_bins
     from hrtgl.stages.common import CRACK_SURFACE, SAME_SURFACE
     tol = same_surface_bins(lay, cams.camera.near, cams.camera.far, SAME_SURFACE)
@@ -86,6 +165,19 @@ def numpy_dense(z, cams, lay, fill):
                 if (ranks[v, r], k_) < (other_rank[v, y_, x_], others[v, y_, x_]):
                     other_rank[v, y_, x_], others[v, y_, x_] = ranks[v, r], k_
     depth_of = lambda k: int(lay.unpack(k)[0])
+    unproven_key = int(lay.pack(lay.depth_max, 0, (1 << lay.x_bits) - 1))
+    seen = background_seen_model(z, cams, rig)
+    unproven_rows = np.zeros((n, h), bool)
+    for v, y, x in zip(*np.nonzero((primary != EMPTY_KEY) | (others != EMPTY_KEY))):
+        bg_p = primary[v, y, x] != EMPTY_KEY and depth_of(primary[v, y, x]) == lay.depth_max
+        bg_o = others[v, y, x] != EMPTY_KEY and depth_of(others[v, y, x]) == lay.depth_max
+        if (bg_p or bg_o) and not seen(v, x, y):
+            if bg_p:
+                primary[v, y, x] = EMPTY_KEY      # unproven background: a hole
+                unproven_rows[v, y] = True
+            if bg_o:
+                others[v, y, x] = EMPTY_KEY
+    numpy_dense.unproven = int(unproven_rows.sum())
 
     def at(v, y, i):
         return primary[v, y, i] if 0 <= i < w else EMPTY_KEY
@@ -121,6 +213,9 @@ def numpy_dense(z, cams, lay, fill):
         for y in range(h):
             row = keys[v, y]
             valid = np.flatnonzero(row != EMPTY_KEY)
+            if len(valid) == 0 and unproven_rows[v, y]:
+                out[v, y] = unproven_key          # nothing but unproven background: shown
+                continue
             for x in np.flatnonzero(row == EMPTY_KEY):
                 left = valid[valid < x].max() if np.any(valid < x) else -1
                 right = valid[valid > x].min() if np.any(valid > x) else -1
@@ -191,6 +286,7 @@ def test_dense_stage_matches_numpy_model(ctx, fill):
     assert stats["unfilled"] == 0 and stats["holes"] > 0
     assert numpy_dense.overridden > 0      # the input exercises the other references' override ...
     assert numpy_dense.cracks > 0          # ... and the crack test
+    assert numpy_dense.unproven > 0        # ... and the free-space test
     # the known winner: where the near band lands, it hides the far plane
     depth, _, _ = lay.unpack(keys[:, 1])
     assert np.any(depth == lay.depth_bin(3.0, cam.near, cam.far))
