@@ -41,13 +41,15 @@ class Renderer:
     """
 
     def __init__(self, scene: Scene, display: Display, rig: Rig | None = None, *, method: str = "hrt",
-                 fill: str = "linear", ctx=None, warp_refs: int | None = None, **rig_overrides):
+                 fill: str = "linear", free_space: bool = False, ctx=None, warp_refs: int | None = None,
+                 **rig_overrides):
         self._check_method(method)
         self._check_fill(fill)
         self.scene = scene
         self.display = display
         self.method = method
         self.fill = fill
+        self.free_space = bool(free_space)
         self.warp_refs = warp_refs
         self._own_ctx = ctx is None
         self.ctx = ctx if ctx is not None else create_context()

@@ -126,7 +126,7 @@ def background_seen_model(z, cams, rig):
     return seen
 
 
-def numpy_dense(z, cams, lay, fill):
+def numpy_dense(z, cams, lay, fill, free_space=False):
     """Reference model of stage 2 from the method notes: forward warp by
     dx * (1 - d_h / z) * W / w_zpp, nearest surface wins (ties: lower reference,
     then lower column); the target's nearest reference first; the others, nearest
@@ -166,7 +166,7 @@ def numpy_dense(z, cams, lay, fill):
                     other_rank[v, y_, x_], others[v, y_, x_] = ranks[v, r], k_
     depth_of = lambda k: int(lay.unpack(k)[0])
     unproven_key = int(lay.pack(lay.depth_max, 0, (1 << lay.x_bits) - 1))
-    seen = background_seen_model(z, cams, rig)
+    seen = background_seen_model(z, cams, rig) if free_space else (lambda v, x, y: True)
     unproven_rows = np.zeros((n, h), bool)
     for v, y, x in zip(*np.nonzero((primary != EMPTY_KEY) | (others != EMPTY_KEY))):
         bg_p = primary[v, y, x] != EMPTY_KEY and depth_of(primary[v, y, x]) == lay.depth_max
@@ -242,8 +242,9 @@ def numpy_dense(z, cams, lay, fill):
     return out.astype(np.uint32), links.astype(np.uint32)
 
 
+@pytest.mark.parametrize("free_space", [False, True])
 @pytest.mark.parametrize("fill", ["linear", "background"])
-def test_dense_stage_matches_numpy_model(ctx, fill):
+def test_dense_stage_matches_numpy_model(ctx, fill, free_space):
     cam = Camera(position=(0, 0, 5), target=(0, 0, 0), fov_y=40.0, near=0.5, far=50.0)
     w, h, n, m = 48, 7, 7, 3
     rig = Rig(views=n, refs=m, zero_parallax=5.0, spacing=spacing_from_angle(60, 5.0, n), viewing_angle=60,
@@ -270,7 +271,7 @@ def test_dense_stage_matches_numpy_model(ctx, fill):
     z32 = np.where(raw > 0, cam.near * cam.far / (raw.astype(np.float64) * (cam.far - cam.near) + cam.near), np.inf)
     programs = ProgramCache(ctx)
     gbuf = GBuffers(ctx, programs, (w, h), m)
-    dense = DenseViews(ctx, programs, cams, lay, fill)
+    dense = DenseViews(ctx, programs, cams, lay, fill, free_space=free_space)
     try:
         gl.write_depth_array(gbuf.target.depth_glo, raw[:, ::-1])
         dense.run(gbuf.target.depth_glo, cams, StageTimer(ctx))
@@ -280,13 +281,13 @@ def test_dense_stage_matches_numpy_model(ctx, fill):
         dense.release()
         gbuf.release()
         programs.release()
-    ref_keys, ref_links = numpy_dense(z32, cams, lay, fill)
+    ref_keys, ref_links = numpy_dense(z32, cams, lay, fill, free_space)
     assert np.array_equal(keys, ref_keys)
     assert np.array_equal(links, ref_links)
     assert stats["unfilled"] == 0 and stats["holes"] > 0
     assert numpy_dense.overridden > 0      # the input exercises the other references' override ...
     assert numpy_dense.cracks > 0          # ... and the crack test
-    assert numpy_dense.unproven > 0        # ... and the free-space test
+    assert (numpy_dense.unproven > 0) == free_space   # ... and the free-space test
     # the known winner: where the near band lands, it hides the far plane
     depth, _, _ = lay.unpack(keys[:, 1])
     assert np.any(depth == lay.depth_bin(3.0, cam.near, cam.far))

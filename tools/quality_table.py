@@ -51,9 +51,9 @@ def background_leak(views: np.ndarray, truth: np.ndarray, background) -> float:
     return leak / total if total > 0 else 0.0
 
 
-def measure(ctx, scene_name: str, display, views: int, size, refs: int) -> dict:
+def measure(ctx, scene_name: str, display, views: int, size, refs: int, free_space: bool) -> dict:
     scene = load_scene(ROOT / "scenes" / f"{scene_name}.toml")
-    with Renderer(scene, display, ctx=ctx, views=views, view_size=size, refs=refs) as r:
+    with Renderer(scene, display, ctx=ctx, views=views, view_size=size, refs=refs, free_space=free_space) as r:
         truth = r.views(0, method="ecvir")
         new = np.setdiff1d(np.arange(r.rig.views), np.asarray(r.rig.ref_views))
         row = {"scene": scene_name, "ref_views": list(r.rig.ref_views)}
@@ -71,7 +71,7 @@ def measure(ctx, scene_name: str, display, views: int, size, refs: int) -> dict:
 
 
 def table(rows: list[dict], meta: dict) -> str:
-    lines = [f"HRT against ECVIR, {meta['views']} views of {meta['view_size'][0]}x{meta['view_size'][1]}, "
+    lines = [f"HRT{' with --free-space' if meta['free_space'] else ''} against ECVIR, {meta['views']} views of {meta['view_size'][0]}x{meta['view_size'][1]}, "
              f"{meta['refs']} references, {meta['display']} panel; PSNR in dB over all views (new views: "
              f"the non-reference ones); unfilled, non-finite and background leak (the share of the squared error "
              f"in pixels that show the background colour where ECVIR shows a surface) as linear / background "
@@ -97,16 +97,18 @@ def main(argv=None) -> int:
     ap.add_argument("--refs", type=int, default=4)
     ap.add_argument("--scenes", default=",".join(SHIPPED))
     ap.add_argument("--out", type=Path, default=ROOT / "docs")
+    ap.add_argument("--free-space", action="store_true", help="with the free-space test of background samples "
+                    "(writes quality-free-space.{json,md})")
     args = ap.parse_args(argv)
     display = load_display(args.display)
     ctx = create_context()
-    meta = {"display": display.name, "views": args.views, "view_size": list(args.view_size), "refs": args.refs,
+    meta = {"free_space": args.free_space, "display": display.name, "views": args.views, "view_size": list(args.view_size), "refs": args.refs,
             "renderer": renderer_string(ctx), "cpu_count": cpu_count(), "commit": git_commit()}
     rows = []
     try:
         for name in args.scenes.split(","):
             t0 = time.perf_counter()
-            rows.append(measure(ctx, name, display, args.views, args.view_size, args.refs))
+            rows.append(measure(ctx, name, display, args.views, args.view_size, args.refs, args.free_space))
             lin, bg = rows[-1]["linear"], rows[-1]["background"]
             print(f"{name}: linear {lin['mean']:.2f} / {lin['worst']:.2f} dB, background {bg['mean']:.2f} / "
                   f"{bg['worst']:.2f} dB (mean / worst), {time.perf_counter() - t0:.0f} s",
@@ -114,9 +116,10 @@ def main(argv=None) -> int:
     finally:
         ctx.release()
     args.out.mkdir(parents=True, exist_ok=True)
-    write_json(args.out / "quality.json", dict(meta, rows=rows))
+    stem = "quality-free-space" if args.free_space else "quality"
+    write_json(args.out / f"{stem}.json", dict(meta, rows=rows))
     text = table(rows, meta)
-    atomic_write_bytes(args.out / "quality.md", text.encode())
+    atomic_write_bytes(args.out / f"{stem}.md", text.encode())
     print(text)
     return 0
 

@@ -101,6 +101,12 @@ def load_inputs(args):
     return scene, display
 
 
+def add_free_space_arg(p) -> None:
+    p.add_argument("--free-space", action="store_true",
+                   help="keep a background sample only where some reference sees the pixel's whole ray "
+                        "free (fewer background leaks in disocclusions; a costlier hole fill)")
+
+
 def rig_record(rig) -> dict:
     """The resolved rig as written to render.json / compare --json."""
     return {"views": rig.views, "refs": rig.refs, "ref_views": list(rig.ref_views),

@@ -9,8 +9,8 @@ from pathlib import Path
 from ..metrics import count_nonfinite, psnr_per_view
 from ..output import write_json
 from ..renderer import Renderer
-from .common import (add_scene_args, cpu_count, frame_range, git_commit, load_inputs, positive_int, rig_overrides,
-                     rig_record)
+from .common import (add_free_space_arg, add_scene_args, cpu_count, frame_range, git_commit, load_inputs,
+                     positive_int, rig_overrides, rig_record)
 
 
 def add_parser(sub):
@@ -19,6 +19,7 @@ def add_parser(sub):
                                    "(8-bit RGB, all pixels), mean and worst view, unfilled pixels, "
                                    "non-finite G-buffer values and per-stage timings.")
     add_scene_args(p)
+    add_free_space_arg(p)
     p.add_argument("--method", default="hrt", help="method to compare against ECVIR (default hrt)")
     p.add_argument("--frames", type=positive_int, metavar="K", help="number of frames (default 1)")
     p.add_argument("--json", metavar="FILE", help="write the full results as JSON")
@@ -54,7 +55,7 @@ def run(args) -> int:
         from ..errors import HrtglError
         raise HrtglError(f"{args.json} exists; use --force to overwrite")
     frames = frame_range(args.frames, scene)
-    with Renderer(scene, display, fill=args.fill, **rig_overrides(args)) as r:
+    with Renderer(scene, display, fill=args.fill, free_space=args.free_space, **rig_overrides(args)) as r:
         rig = r.rig
         print(f"{scene.name}: {args.method} vs ecvir, {rig.views} views of {rig.view_size[0]}x{rig.view_size[1]}, "
               f"{rig.refs} refs {list(rig.ref_views)}, fill {args.fill}, panel {display.width}x{display.height}")
@@ -73,7 +74,7 @@ def run(args) -> int:
         if args.json:
             write_json(Path(args.json), {
                 "scene": str(scene.path), "display": display.name, "method": args.method, "fill": args.fill,
-                "rig": rig_record(rig),
+                "free_space": args.free_space, "rig": rig_record(rig),
                 "renderer": r.renderer_string, "cpu_count": cpu_count(), "commit": git_commit(),
                 "command": sys.argv, "frames": results})
     return 0

@@ -11,8 +11,8 @@ from ..errors import HrtglError
 from ..output import (file_sha256, make_quilt, prepare_out_dir, quilt_grid, quilt_name, refuse_overwrite,
                       remove_stale_temps, verify_png, write_json, write_png)
 from ..renderer import Renderer
-from .common import (add_scene_args, cpu_count, frame_range, git_commit, load_inputs, positive_int, rig_overrides,
-                     rig_record)
+from .common import (add_free_space_arg, add_scene_args, cpu_count, frame_range, git_commit, load_inputs,
+                     positive_int, rig_overrides, rig_record)
 
 
 def add_parser(sub):
@@ -21,6 +21,7 @@ def add_parser(sub):
                                    "as quilts) to an output folder, with a render.json of parameters "
                                    "and per-stage timings.")
     add_scene_args(p)
+    add_free_space_arg(p)
     p.add_argument("--method", default="hrt", help="hrt (default), ecvir, or another registered method")
     p.add_argument("--frames", type=positive_int, metavar="K", help="number of frames (default 1)")
     p.add_argument("--out", metavar="DIR", help="output folder (default out/<scene name>)")
@@ -47,7 +48,8 @@ def batch_params(args, scene, display, rig) -> dict:
         "scene": str(Path(scene.path).resolve()), "scene_sha256": file_sha256(scene.path), "mesh_sha256": meshes,
         "display": display.name,
         "display_sha256": file_sha256(source) if source is not None and source.is_file() else None,
-        "method": args.method, "fill": args.fill, "save_views": bool(args.save_views),
+        "method": args.method, "fill": args.fill, "free_space": bool(args.free_space),
+        "save_views": bool(args.save_views),
         "fit": bool(getattr(args, "fit", False)),
         "rig": {"views": rig.views, "refs": rig.refs, "zero_parallax": rig.zero_parallax,
                 "viewing_angle": rig.viewing_angle, "spacing": rig.spacing, "view_size": list(rig.view_size)},
@@ -134,6 +136,7 @@ def run(args) -> int:
     record = {
         "hrtgl": __version__, "commit": git_commit(), "command": sys.argv,
         "scene": str(scene.path), "display": display.name, "method": args.method, "fill": args.fill,
+        "free_space": bool(args.free_space),
         "rig": rig_record(rig),
         "panel_size": list(display.size), "renderer": None, "cpu_count": cpu_count(),
         "params": params, "frames": [],
@@ -144,7 +147,7 @@ def run(args) -> int:
         print(out / names[frames[-1]][0])
         print(f"all {len(frames)} frames verified; nothing to render")
         return 0
-    with Renderer(scene, display, rig, method=args.method, fill=args.fill) as r:
+    with Renderer(scene, display, rig, method=args.method, fill=args.fill, free_space=args.free_space) as r:
         record["renderer"] = r.renderer_string
         bar = tqdm(todo, desc="render", unit="frame", disable=len(todo) == 1, file=sys.stderr)
         for frame in bar:

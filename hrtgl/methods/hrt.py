@@ -23,8 +23,9 @@ class HRT(Method):
     def dense(self) -> DenseViews:
         r = self.r
         rig = r.rig
-        return r.stage("dense", (rig.views, rig.refs, rig.view_size, r.layout, r.fill, r.warp_refs),
-                       lambda: DenseViews(r.ctx, r.programs, r.cams, r.layout, r.fill, r.warp_refs))
+        return r.stage("dense", (rig.views, rig.refs, rig.view_size, r.layout, r.fill, r.warp_refs, r.free_space),
+                       lambda: DenseViews(r.ctx, r.programs, r.cams, r.layout, r.fill, r.warp_refs,
+                                          free_space=r.free_space))
 
     def shading(self) -> DeferredShading:
         r = self.r

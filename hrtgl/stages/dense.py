@@ -80,9 +80,11 @@ def same_surface_bins(layout: KeyLayout, near: float, far: float, rel: float) ->
 
 
 class DenseViews:
-    def __init__(self, ctx, programs, cams, layout: KeyLayout, fill: str, warp_refs: int | None = None):
+    def __init__(self, ctx, programs, cams, layout: KeyLayout, fill: str, warp_refs: int | None = None,
+                 free_space: bool = False):
         """``warp_refs``: how many references (nearest first) each target view warps;
-        default all of them."""
+        default all of them. ``free_space``: run the free-space test of background samples
+        (depthbounds.comp, freespace.comp) before the hole fill."""
         self.ctx = ctx
         self.programs = programs
         rig = cams.rig
@@ -102,9 +104,12 @@ class DenseViews:
         extra.update(BOUNDS_BLOCK=BOUNDS_BLOCK, BOUNDS_STRIDE=self.bounds_stride)
         self.reproject = programs.compute("reproject.comp", defines(**extra))
         self.holefill = programs.compute("holefill.comp", defines(**dict(extra, WG_X=HOLEFILL_WG)))
-        self.depthbounds = programs.compute("depthbounds.comp", defines(**dict(extra, WG_X=HOLEFILL_WG)))
-        self.freespace = programs.compute("freespace.comp", defines(**dict(extra, WG_X=HOLEFILL_WG)))
-        self.bounds_buffer = ctx.buffer(reserve=4 * self.refs * h * self.bounds_stride)
+        self.free_space = free_space
+        self.depthbounds = self.freespace = self.bounds_buffer = None
+        if free_space:
+            self.depthbounds = programs.compute("depthbounds.comp", defines(**dict(extra, WG_X=HOLEFILL_WG)))
+            self.freespace = programs.compute("freespace.comp", defines(**dict(extra, WG_X=HOLEFILL_WG)))
+            self.bounds_buffer = ctx.buffer(reserve=4 * self.refs * h * self.bounds_stride)
         self.keys = ctx.texture_array((w, h, self.views), 1, dtype="u4")
         self.links = ctx.texture_array((w, h, self.views), 1, dtype="u4")
         for tex in (self.keys, self.links):
@@ -114,6 +119,8 @@ class DenseViews:
         self.ref_of_rank_buffer = ctx.buffer(np.argsort(ranks, axis=1).astype(np.uint32).tobytes())
         self.stats_buffer = ctx.buffer(reserve=8)
         for prog in (self.reproject, self.freespace):
+            if prog is None:
+                continue
             set_uniform(prog, "ref_view", np.asarray(rig.ref_views, dtype=np.int32))
 
     def run(self, depth_glo: int, cams, timer) -> None:
@@ -122,6 +129,8 @@ class DenseViews:
         without reallocating anything)."""
         w, h = self.size
         for prog in (self.reproject, self.freespace, self.depthbounds):
+            if prog is None:
+                continue
             set_camera(prog, cams)
             set_uniform(prog, "px_per_unit", float(w / cams.zpp_width))
             set_uniform(prog, "ref_depth", UNIT_REF_DEPTH)
@@ -138,19 +147,21 @@ class DenseViews:
             gx, gy = REPROJECT_WG
             self.reproject.run(math.ceil(cams.ref_size[0] / gx), math.ceil(h / gy), self.refs)
             barrier(self.ctx, "image")
+        if self.free_space:
+            with timer.stage("free_space"):
+                if cams.ref_size[0] > 2 * w + BOUNDS_BLOCK:
+                    raise HrtglError(f"reference width {cams.ref_size[0]} beyond the depth bounds' room "
+                                     f"(2 x {w}); cameras.guard_pixels must cap the guard band")
+                gl.bind_texture_array(UNIT_REF_DEPTH, depth_glo)
+                self.bounds_buffer.bind_to_storage_buffer(BOUNDS_BUFFER)
+                self.depthbounds.run(math.ceil(h * self.refs / HOLEFILL_WG), 1, 1)
+                barrier(self.ctx, "storage")
+                self.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
+                self.links.bind_to_image(LINK_IMAGE, read=True, write=True)
+                self.ref_of_rank_buffer.bind_to_storage_buffer(REF_OF_RANK_BUFFER)
+                self.freespace.run(math.ceil(w / HOLEFILL_WG), h, self.views)
+                barrier(self.ctx, "image")
         with timer.stage("holefill"):
-            if cams.ref_size[0] > 2 * w + BOUNDS_BLOCK:
-                raise HrtglError(f"reference width {cams.ref_size[0]} beyond the depth bounds' room "
-                                 f"(2 x {w}); cameras.guard_pixels must cap the guard band")
-            gl.bind_texture_array(UNIT_REF_DEPTH, depth_glo)
-            self.bounds_buffer.bind_to_storage_buffer(BOUNDS_BUFFER)
-            self.depthbounds.run(math.ceil(h * self.refs / HOLEFILL_WG), 1, 1)
-            barrier(self.ctx, "storage")
-            self.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
-            self.links.bind_to_image(LINK_IMAGE, read=True, write=True)
-            self.ref_of_rank_buffer.bind_to_storage_buffer(REF_OF_RANK_BUFFER)
-            self.freespace.run(math.ceil(w / HOLEFILL_WG), h, self.views)
-            barrier(self.ctx, "image")
             self.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
             self.links.bind_to_image(LINK_IMAGE, read=True, write=True)
             self.stats_buffer.bind_to_storage_buffer(STATS_BUFFER)
@@ -180,8 +191,9 @@ class DenseViews:
         if self.keys is not None:
             self.programs.put(self.reproject)
             self.programs.put(self.holefill)
-            self.programs.put(self.depthbounds)
-            self.programs.put(self.freespace)
+            if self.free_space:
+                self.programs.put(self.depthbounds)
+                self.programs.put(self.freespace)
         for name in ("keys", "links", "rank_buffer", "ref_of_rank_buffer", "stats_buffer", "bounds_buffer"):
             obj = getattr(self, name, None)
             if obj is not None:
