@@ -16,8 +16,6 @@
 // Needs: common_camera.glsl, common_gbuffer.glsl, ref_depth, ref_view, px_per_unit and
 // the bounds buffer.
 
-#define FREE_INF 3.0e38
-
 layout(std430, binding = BOUNDS_BUFFER) readonly buffer Bounds { float bounds[]; };  // [(ref * VIEW_H + y) * BOUNDS_STRIDE]: row min, row max, block mins
 
 float ref_z(int r, int col, int y) {

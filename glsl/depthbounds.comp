@@ -8,8 +8,6 @@ layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 #include "common_gbuffer.glsl"
 #include "common_camera.glsl"
 
-#define FREE_INF 3.0e38
-
 uniform sampler2DArray ref_depth;
 layout(std430, binding = BOUNDS_BUFFER) writeonly buffer Bounds { float bounds[]; };
 

@@ -51,10 +51,10 @@ def test_too_many_bits_is_an_error():
 def background_seen_model(z, cams, rig):
     """numpy twin of glsl/common_freespace.glsl background_seen (float32 like the GPU):
     does some reference see every point of target pixel (x, y)'s ray free?"""
-    from hrtgl.stages.common import BOUNDS_BLOCK
+    from hrtgl.stages.common import BOUNDS_BLOCK, FREE_INF
     f = np.float32
     m, h, rw = z.shape
-    inf = f(3.0e38)
+    inf = f(FREE_INF)
     rz = np.where(np.isfinite(z), z, np.inf).astype(np.float32)
     rz = np.where(np.isfinite(rz), rz, inf)
     row_min = rz.min(axis=2)

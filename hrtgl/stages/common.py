@@ -39,6 +39,7 @@ UNIT_REF_COLOR = 6  # DIBR: the shaded reference views
 REPROJECT_WG = (64, 1)
 HOLEFILL_WG = 64
 BOUNDS_BLOCK = 16  # reference columns per block minimum of the free-space test
+FREE_INF = 3.0e38  # the view depth the free-space test gives "nothing drawn"
 FILL_MODES = {"linear": 0, "background": 1}
 SAME_SURFACE = 0.02  # relative depth difference under which two hole neighbours are one surface
 CRACK_SURFACE = 0.1  # ... under which the two sides of a crack are one (possibly slanted) surface
@@ -59,7 +60,7 @@ def defines(**extra) -> dict:
         "VIEW_BUFFER": VIEW_BUFFER, "RANK_BUFFER": RANK_BUFFER, "REF_OF_RANK_BUFFER": REF_OF_RANK_BUFFER,
         "COL_PHASE_BUFFER": COL_PHASE_BUFFER, "ROW_PHASE_BUFFER": ROW_PHASE_BUFFER,
         "STATS_BUFFER": STATS_BUFFER, "BOUNDS_BUFFER": BOUNDS_BUFFER, "KEY_IMAGE": KEY_IMAGE, "LINK_IMAGE": LINK_IMAGE,
-        "PHASE_EPS": float(PHASE_EPS),
+        "PHASE_EPS": float(PHASE_EPS), "FREE_INF": FREE_INF,
         "FILL_LINEAR": FILL_MODES["linear"], "FILL_BACKGROUND": FILL_MODES["background"],
         "SAME_SURFACE": float(SAME_SURFACE), "RESAMPLE_SAME_SURFACE": float(RESAMPLE_SAME_SURFACE),
     }

@@ -140,7 +140,6 @@ class DenseViews:
             self.stats_buffer.write(np.zeros(2, np.uint32).tobytes())
         with timer.stage("reproject"):
             gl.bind_texture_array(UNIT_REF_DEPTH, depth_glo)
-            set_uniform(self.reproject, "ref_depth", UNIT_REF_DEPTH)
             self.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
             self.links.bind_to_image(LINK_IMAGE, read=True, write=True)
             self.rank_buffer.bind_to_storage_buffer(RANK_BUFFER)
