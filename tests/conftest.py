@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -64,3 +65,19 @@ params = { radius = 1.0, subdivisions = 3 }
 [objects.material]
 diffuse = [0.8, 0.4, 0.2]
 """
+
+
+def interleave_reference(display, views):
+    """numpy twin of the colour interleave (glsl/interleave.frag, common_interleave.glsl):
+    each subpixel takes its channel from its view's pixel under the subpixel's centre."""
+    n, h, w, _ = views.shape
+    W, H = display.size
+    vmap = display.view_map(n).reshape(H, W, 3)
+    y_gl = (H - 1 - np.arange(H))[:, None, None]
+    x = np.arange(W)[None, :, None]
+    i = np.arange(3)[None, None, :]
+    px = np.clip(np.floor((x + (i + 0.5) / 3.0) * w / W).astype(int), 0, w - 1)
+    py = np.clip(np.floor((y_gl + 0.5) * h / H).astype(int), 0, h - 1)
+    row = h - 1 - py                                   # view rows top-down
+    return views[vmap, np.broadcast_to(row, vmap.shape), np.broadcast_to(px, vmap.shape),
+                 np.broadcast_to(i, vmap.shape)]

@@ -2,29 +2,13 @@
 import numpy as np
 import pytest
 
-from conftest import SCENES
+from conftest import SCENES, interleave_reference
 from hrtgl.commands.compare import compare_frame
 from hrtgl.metrics import psnr_per_view
 from hrtgl.renderer import Renderer
 from hrtgl.scene import load_scene
 from hrtgl.stages.common import StageTimer
 from hrtgl.stages.floor import FloorPass
-
-
-def interleave_reference(display, views):
-    """numpy twin of the colour interleave: each subpixel takes its channel from its
-    view's pixel under the subpixel's centre (as glsl/common_interleave.glsl)."""
-    n, h, w, _ = views.shape
-    W, H = display.size
-    vmap = display.view_map(n).reshape(H, W, 3)
-    y_gl = (H - 1 - np.arange(H))[:, None, None]
-    x = np.arange(W)[None, :, None]
-    i = np.arange(3)[None, None, :]
-    px = np.clip(np.floor((x + (i + 0.5) / 3.0) * w / W).astype(int), 0, w - 1)
-    py = np.clip(np.floor((y_gl + 0.5) * h / H).astype(int), 0, h - 1)
-    row = h - 1 - py
-    return views[vmap, np.broadcast_to(row, vmap.shape), np.broadcast_to(px, vmap.shape),
-                 np.broadcast_to(i, vmap.shape)]
 
 
 @pytest.fixture(scope="module")

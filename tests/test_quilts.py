@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from conftest import ROOT, SCENES
+from conftest import ROOT, SCENES, interleave_reference
 from hrtgl.errors import HrtglError
 from hrtgl.output import make_quilt, quilt_grid, quilt_name
 from hrtgl.quilts import (QuiltInterleaver, QuiltPlayback, QuiltSequence, load_quilt, parse_quilt_name,
@@ -51,22 +51,6 @@ def test_uneven_tiles():
         assert np.array_equal(views[i], image[top:top + 15, x0:x0 + 20])
     even = rng.integers(0, 256, (6, 8, 4, 3), dtype=np.uint8)
     assert np.array_equal(quilt_tiles(make_quilt(even, 4, 2), 4, 2, 6), even)
-
-
-def interleave_reference(display, views):
-    """numpy twin of glsl interleave.frag: each subpixel takes its channel from its view's
-    pixel under the subpixel's centre (nearest)."""
-    n, h, w, _ = views.shape
-    W, H = display.size
-    vmap = display.view_map(n).reshape(H, W, 3)
-    y_gl = (H - 1 - np.arange(H))[:, None, None]
-    x = np.arange(W)[None, :, None]
-    i = np.arange(3)[None, None, :]
-    px = np.clip(np.floor((x + (i + 0.5) / 3.0) * w / W).astype(int), 0, w - 1)
-    py = np.clip(np.floor((y_gl + 0.5) * h / H).astype(int), 0, h - 1)
-    row = h - 1 - py                                   # view rows top-down
-    return views[vmap, np.broadcast_to(row, vmap.shape), np.broadcast_to(px, vmap.shape),
-                 np.broadcast_to(i, vmap.shape)]
 
 
 @pytest.mark.parametrize("profile", ["test-small", "lg"])
