@@ -8,13 +8,21 @@ of the squared error that is background leaking into disocclusions.
 Writes docs/quality.json (raw per-view numbers) and docs/quality.md (the table README quotes).
 
     .venv/bin/python tools/quality_table.py [--display seed-8k] [--views 100] [--view-size 1024x768]
-                                            [--refs 4] [--scenes knot,deep] [--out docs]
+                                            [--refs 4] [--scenes knot,deep] [--out docs] [--stem NAME] [--dibr]
+
+--scenes takes shipped scene names, scene files and folders of scene files (every *.toml in it),
+comma-separated. --dibr adds colour-DIBR (same rig and fill) on the new views and HRT's lead over it.
+The real-model scenes (after tools/fetch-models; about a minute in all):
+
+    .venv/bin/python tools/quality_table.py --scenes scenes/models --views 24 --view-size 320x240 \
+        --dibr --stem quality-models          # docs/quality-models.{json,md}
 
 About 1-2 minutes a scene at the default rig on two llvmpipe cores (ECVIR renders every view).
 """
 from __future__ import annotations
 
 import argparse
+import shlex
 import sys
 import time
 from pathlib import Path
@@ -27,6 +35,7 @@ import numpy as np  # noqa: E402
 from hrtgl.commands.common import cpu_count, git_commit, view_size  # noqa: E402
 from hrtgl.context import create_context, renderer_string  # noqa: E402
 from hrtgl.display import load_display  # noqa: E402
+from hrtgl.errors import HrtglError  # noqa: E402
 from hrtgl.metrics import count_nonfinite, psnr_per_view  # noqa: E402
 from hrtgl.output import atomic_write_bytes, write_json  # noqa: E402
 from hrtgl.renderer import Renderer  # noqa: E402
@@ -51,40 +60,79 @@ def background_leak(views: np.ndarray, truth: np.ndarray, background) -> float:
     return leak / total if total > 0 else 0.0
 
 
-def measure(ctx, scene_name: str, display, views: int, size, refs: int, free_space: bool) -> dict:
-    scene = load_scene(ROOT / "scenes" / f"{scene_name}.toml")
+def scene_paths(spec: str) -> list[Path]:
+    """Shipped scene names, scene files and folders of scene files, comma-separated, in order."""
+    paths = []
+    for item in filter(None, (s.strip() for s in spec.split(","))):
+        p = Path(item)
+        if p.suffix != ".toml" and "/" not in item and not p.is_dir():
+            p = ROOT / "scenes" / f"{item}.toml"     # a shipped scene's name
+        if p.is_dir():
+            found = sorted(p.glob("*.toml"))
+            if not found:
+                raise HrtglError(f"{p}: no scene files (*.toml) in this folder")
+            paths += found
+        elif not p.is_file():
+            raise HrtglError(f"{p}: scene file not found")
+        else:
+            paths.append(p)
+    if not paths:
+        raise HrtglError("--scenes: no scenes given")
+    return paths
+
+
+def stats(p: np.ndarray, new: np.ndarray) -> dict:
+    return {"psnr": [round(float(v), 3) for v in p], "mean": float(p.mean()), "worst": float(p.min()),
+            "worst_view": int(p.argmin()), "mean_new": float(p[new].mean()) if len(new) else None,
+            "worst_new": float(p[new].min()) if len(new) else None}
+
+
+def measure(ctx, path: Path, display, views: int, size, refs: int, free_space: bool, dibr: bool = False) -> dict:
+    scene = load_scene(path)
     with Renderer(scene, display, ctx=ctx, views=views, view_size=size, refs=refs, free_space=free_space) as r:
         truth = r.views(0, method="ecvir")
         new = np.setdiff1d(np.arange(r.rig.views), np.asarray(r.rig.ref_views))
-        row = {"scene": scene_name, "ref_views": list(r.rig.ref_views)}
+        try:
+            rel = str(path.resolve().relative_to(ROOT))
+        except ValueError:
+            rel = str(path)
+        row = {"scene": scene.name, "path": rel, "ref_views": list(r.rig.ref_views)}
         for fill in FILLS:
             r.set_fill(fill)
             views = r.views(0, method="hrt")
             p = psnr_per_view(views, truth)
-            row[fill] = {"psnr": [round(float(v), 3) for v in p],
-                         "mean": float(p.mean()), "worst": float(p.min()), "worst_view": int(p.argmin()),
-                         "mean_new": float(p[new].mean()) if len(new) else None,
-                         "unfilled": int(r.dense_stats()["unfilled"]),
-                         "nonfinite": count_nonfinite(r.gbuffers()),
-                         "background_leak": background_leak(views, truth, r.scene.background)}
+            row[fill] = dict(stats(p, new), unfilled=int(r.dense_stats()["unfilled"]),
+                             nonfinite=count_nonfinite(r.gbuffers()),
+                             background_leak=background_leak(views, truth, r.scene.background))
+            if dibr:
+                row[fill]["dibr"] = stats(psnr_per_view(r.views(0, method="dibr"), truth), new)
         return row
 
 
 def table(rows: list[dict], meta: dict) -> str:
+    dibr = all("dibr" in row["linear"] for row in rows)
     lines = [f"HRT{' with --free-space' if meta['free_space'] else ''} against ECVIR, {meta['views']} views of {meta['view_size'][0]}x{meta['view_size'][1]}, "
              f"{meta['refs']} references, {meta['display']} panel; PSNR in dB over all views (new views: "
              f"the non-reference ones); unfilled, non-finite and background leak (the share of the squared error "
              f"in pixels that show the background colour where ECVIR shows a surface) as linear / background "
-             f"fill; {meta['renderer']}, commit {meta['commit']}.", "",
-             "| scene | linear mean | linear worst | linear mean (new views) | background mean | "
-             "background worst | background mean (new views) | unfilled | non-finite | background leak |",
-             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             f"fill" + ("; DIBR: colour-DIBR from the same references and fill, its mean over the new views "
+                        "and HRT's lead over it there" if dibr else "")
+             + f"; {meta['renderer']}, commit {meta['commit']}.", ""]
+    if meta.get("command"):
+        lines[-1:-1] = ["", f"    {meta['command']}"]
+    lines += ["| scene | linear mean | linear worst | linear mean (new views) | background mean | "
+              "background worst | background mean (new views) | unfilled | non-finite | background leak |"
+              + (" DIBR mean (new views) | HRT - DIBR (new views) |" if dibr else ""),
+              "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|" + ("---:|---:|" if dibr else "")]
     for row in rows:
         lin, bg = row["linear"], row["background"]
         cells = [f"{lin['mean']:.2f}", f"{lin['worst']:.2f}", f"{lin['mean_new']:.2f}",
                  f"{bg['mean']:.2f}", f"{bg['worst']:.2f}", f"{bg['mean_new']:.2f}",
                  f"{lin['unfilled']} / {bg['unfilled']}", f"{lin['nonfinite']} / {bg['nonfinite']}",
                  f"{100 * lin['background_leak']:.0f} % / {100 * bg['background_leak']:.0f} %"]
+        if dibr:
+            cells += [f"{lin['dibr']['mean_new']:.2f} / {bg['dibr']['mean_new']:.2f}",
+                      f"{lin['mean_new'] - lin['dibr']['mean_new']:+.2f} / {bg['mean_new'] - bg['dibr']['mean_new']:+.2f}"]
         lines.append(f"| {row['scene']} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -95,28 +143,44 @@ def main(argv=None) -> int:
     ap.add_argument("--views", type=int, default=100)
     ap.add_argument("--view-size", type=view_size, default=(1024, 768))
     ap.add_argument("--refs", type=int, default=4)
-    ap.add_argument("--scenes", default=",".join(SHIPPED))
+    ap.add_argument("--scenes", default=",".join(SHIPPED),
+                    help="shipped scene names, scene files, folders of scene files; comma-separated")
     ap.add_argument("--out", type=Path, default=ROOT / "docs")
+    ap.add_argument("--stem", help="output file name without .json/.md (default: quality, "
+                    "or quality-free-space with --free-space)")
+    ap.add_argument("--dibr", action="store_true", help="also colour-DIBR on the new views, and HRT's lead over it")
     ap.add_argument("--free-space", action="store_true", help="with the free-space test of background samples "
                     "(writes quality-free-space.{json,md})")
     args = ap.parse_args(argv)
-    display = load_display(args.display)
+    command = shlex.join([".venv/bin/python", "tools/quality_table.py", *(sys.argv[1:] if argv is None else argv)])
+    try:
+        paths = scene_paths(args.scenes)
+        display = load_display(args.display)
+    except HrtglError as exc:
+        print(f"quality_table: error: {exc}", file=sys.stderr)
+        return 2
     ctx = create_context()
-    meta = {"free_space": args.free_space, "display": display.name, "views": args.views, "view_size": list(args.view_size), "refs": args.refs,
+    meta = {"command": command, "dibr": args.dibr, "free_space": args.free_space, "display": display.name, "views": args.views, "view_size": list(args.view_size), "refs": args.refs,
             "renderer": renderer_string(ctx), "cpu_count": cpu_count(), "commit": git_commit()}
     rows = []
     try:
-        for name in args.scenes.split(","):
+        for path in paths:
             t0 = time.perf_counter()
-            rows.append(measure(ctx, name, display, args.views, args.view_size, args.refs, args.free_space))
-            lin, bg = rows[-1]["linear"], rows[-1]["background"]
+            try:
+                rows.append(measure(ctx, path, display, args.views, args.view_size, args.refs, args.free_space,
+                                    args.dibr))
+            except HrtglError as exc:
+                hint = " (the real-model scenes need tools/fetch-models first)" if "mesh file not found" in str(exc) else ""
+                print(f"quality_table: error: {exc}{hint}", file=sys.stderr)
+                return 2
+            lin, bg, name = rows[-1]["linear"], rows[-1]["background"], rows[-1]["scene"]
             print(f"{name}: linear {lin['mean']:.2f} / {lin['worst']:.2f} dB, background {bg['mean']:.2f} / "
                   f"{bg['worst']:.2f} dB (mean / worst), {time.perf_counter() - t0:.0f} s",
                   file=sys.stderr, flush=True)
     finally:
         ctx.release()
     args.out.mkdir(parents=True, exist_ok=True)
-    stem = "quality-free-space" if args.free_space else "quality"
+    stem = args.stem or ("quality-free-space" if args.free_space else "quality")
     write_json(args.out / f"{stem}.json", dict(meta, rows=rows))
     text = table(rows, meta)
     atomic_write_bytes(args.out / f"{stem}.md", text.encode())
