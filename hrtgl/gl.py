@@ -222,29 +222,34 @@ class LayeredTarget:
     """A framebuffer with every layer of its attachments bound (layered rendering).
 
     ``colors``: moderngl texture arrays (they stay owned by the caller).
-    The DEPTH_COMPONENT32F array is created and owned here.
+    The DEPTH_COMPONENT32F array is created and owned here; ``depth=False`` leaves
+    it out (fullscreen passes that write every pixel once need no depth test).
     """
 
-    def __init__(self, ctx, size: tuple[int, int], layers: int, colors: list):
+    def __init__(self, ctx, size: tuple[int, int], layers: int, colors: list, depth: bool = True):
         gl = _gl()
         self.ctx = ctx
         self.size = size
         self.layers = layers
+        self.has_depth = bool(depth)
         w, h = size
-        tex = ctypes.c_uint(0)
-        gl.glGenTextures(1, ctypes.byref(tex))
-        gl.glBindTexture(GL_TEXTURE_2D_ARRAY, tex.value)
-        gl.glTexStorage3D(GL_TEXTURE_2D_ARRAY, 1, GL_DEPTH_COMPONENT32F, w, h, layers)
-        gl.glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MIN_FILTER, GL_NEAREST)
-        gl.glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MAG_FILTER, GL_NEAREST)
-        gl.glBindTexture(GL_TEXTURE_2D_ARRAY, 0)
-        self.depth_glo = tex.value
+        self.depth_glo = 0
+        if depth:
+            tex = ctypes.c_uint(0)
+            gl.glGenTextures(1, ctypes.byref(tex))
+            gl.glBindTexture(GL_TEXTURE_2D_ARRAY, tex.value)
+            gl.glTexStorage3D(GL_TEXTURE_2D_ARRAY, 1, GL_DEPTH_COMPONENT32F, w, h, layers)
+            gl.glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MIN_FILTER, GL_NEAREST)
+            gl.glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MAG_FILTER, GL_NEAREST)
+            gl.glBindTexture(GL_TEXTURE_2D_ARRAY, 0)
+            self.depth_glo = tex.value
         fbo = ctypes.c_uint(0)
         gl.glGenFramebuffers(1, ctypes.byref(fbo))
         gl.glBindFramebuffer(GL_FRAMEBUFFER, fbo.value)
         for i, color in enumerate(colors):
             gl.glFramebufferTexture(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0 + i, color.glo, 0)
-        gl.glFramebufferTexture(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, self.depth_glo, 0)
+        if depth:
+            gl.glFramebufferTexture(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, self.depth_glo, 0)
         bufs = (ctypes.c_uint * max(1, len(colors)))(*[GL_COLOR_ATTACHMENT0 + i for i in range(len(colors))])
         gl.glDrawBuffers(len(colors), bufs)
         status = gl.glCheckFramebufferStatus(GL_FRAMEBUFFER)
@@ -265,13 +270,15 @@ class LayeredTarget:
             raise HrtglError(f"OpenGL error {after} while wrapping a layered framebuffer")
         self._released = False
 
-    def use(self, color=(0.0, 0.0, 0.0, 0.0), depth: float = 0.0):
-        """Bind, set the viewport by hand (detect_framebuffer does not know it), clear.
+    def use(self, color=(0.0, 0.0, 0.0, 0.0), depth: float = 0.0, clear: bool = True):
+        """Bind, set the viewport by hand (detect_framebuffer does not know it), clear
+        (unless ``clear=False``: a pass that writes every pixel).
 
         depth 0.0 is the far plane under reversed-Z."""
         self.framebuffer.use()
         self.ctx.viewport = (0, 0, self.size[0], self.size[1])
-        self.ctx.clear(*color, depth=depth)
+        if clear:
+            self.ctx.clear(*color, depth=depth)
 
     def release(self):
         if getattr(self, "_released", False):

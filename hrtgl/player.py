@@ -197,7 +197,7 @@ class Player:
 
     def __init__(self, scene, display, *, method: str = "hrt", fill: str = "linear", monitor=None,
                  windowed: bool = False, frames: int | None = None, record=None, screenshots=".",
-                 say=None, source=None, **rig_overrides):
+                 say=None, source=None, panel_pass: str = "auto", **rig_overrides):
         if method not in REGISTRY:
             raise HrtglError(f"method '{method}': must be one of {', '.join(REGISTRY)}")
         self.scene = scene
@@ -220,6 +220,7 @@ class Player:
         self._swaps: deque = deque(maxlen=32)
         self._shot_pending = False
         self._warned_size = None
+        self._panel_path = None   # the renderer's last panel path, to say when 'auto' re-picks
         self.glfw = _glfw()
         self._keys = self._bindings()
         self.window = None
@@ -228,7 +229,8 @@ class Player:
         try:
             self._open(monitor, windowed)
             self.renderer = (source(self.ctx) if source is not None else   # e.g. hrtgl.quilts.QuiltPlayback
-                             Renderer(scene, display, self.start_rig, method=method, fill=fill, ctx=self.ctx))
+                             Renderer(scene, display, self.start_rig, method=method, fill=fill, ctx=self.ctx,
+                                      panel_pass=panel_pass))
             self.overlay = Overlay(self.ctx, self.renderer.programs)
         except BaseException:
             self.close()
@@ -486,11 +488,24 @@ class Player:
         self.glfw.set_window_should_close(self.window, True)
 
     # ----------------------------------------------------------------- frames
+    def panel_path(self) -> str | None:
+        """The panel path the renderer takes now ('fused' / 'two-pass'; None for quilts)."""
+        pick = getattr(self.renderer, "panel_pass_for", None)
+        return pick() if pick is not None else None
+
+    def _note_panel_path(self) -> None:
+        path = self.panel_path()
+        if path != self._panel_path and self._panel_path is not None:
+            self.say(f"player: panel pass {path} (the cheaper for N {self.renderer.rig.views}, "
+                     f"{self.renderer.rig.view_size[0]}x{self.renderer.rig.view_size[1]}, {self.renderer.method})")
+        self._panel_path = path
+
     def status_text(self) -> str:
         r = self.renderer
         rig = r.rig
+        path = self.panel_path()
         return (f"{r.method}  N {rig.views}  M {rig.refs}  d_h {rig.zero_parallax:.3f}  "
-                f"angle {rig.viewing_angle:.1f}")
+                f"angle {rig.viewing_angle:.1f}" + (f"  {path}" if path else ""))
 
     @property
     def fps(self) -> float:
@@ -538,6 +553,7 @@ class Player:
             self.ctx.viewport = (0, 0, w, h)
             self.ctx.clear(0.0, 0.0, 0.0, 1.0)
         self.renderer.render_to(screen, self.frame)
+        self._note_panel_path()
         if self.record is not None or self._shot_pending:
             panel = self.read_panel()
             if self.record is not None:

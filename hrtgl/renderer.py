@@ -26,6 +26,7 @@ from .stages.common import StageTimer, scene_defines
 from .stages.dense import key_layout
 from .stages.geometry import SceneGeometry
 from .stages.interleave import PanelMap
+from .stages.shade import check_panel_pass, choose_panel_pass
 
 FILLS = ("linear", "background")
 
@@ -37,14 +38,20 @@ class Renderer:
     EGL context is created (and released by close()). ``rig_overrides``: views,
     refs, zero_parallax, viewing_angle, spacing, view_size (see resolve_rig).
     ``warp_refs``: how many references, nearest first, each dense view warps
-    (default: all of them).
+    (default: all of them). ``panel_pass``: how methods that read dense views (hrt,
+    dibr) make the panel: 'fused' (shade and interleave in one pass), 'two-pass'
+    (shade every view pixel once, then interleave) or 'auto' (the cheaper for the
+    rig by the measured cost model, stages/shade.py choose_panel_pass); the panels
+    are identical.
     """
 
     def __init__(self, scene: Scene, display: Display, rig: Rig | None = None, *, method: str = "hrt",
                  fill: str = "linear", free_space: bool = False, ctx=None, warp_refs: int | None = None,
-                 **rig_overrides):
+                 panel_pass: str = "auto", **rig_overrides):
         self._check_method(method)
         self._check_fill(fill)
+        check_panel_pass(panel_pass)
+        self.panel_pass = panel_pass
         self.scene = scene
         self.display = display
         self.method = method
@@ -133,6 +140,20 @@ class Renderer:
             self.scene = replace(self.scene, camera=old)
             self.set_rig(self.rig)
             raise
+
+    def set_panel_pass(self, panel_pass: str) -> None:
+        """'fused', 'two-pass' or 'auto' (see the class docstring)."""
+        check_panel_pass(panel_pass)
+        self.panel_pass = panel_pass
+
+    def panel_pass_for(self, method: str | None = None) -> str:
+        """The panel path ('fused' or 'two-pass') ``method`` takes at the current rig."""
+        method = method or self.method
+        if not REGISTRY[method].reads_dense_views:
+            return "fused"   # colour views (ecvir) or traced subpixels (brt): one path only
+        if self.panel_pass != "auto":
+            return self.panel_pass
+        return choose_panel_pass("auto", method, self.rig.views, self.rig.view_size, self.display.size)
 
     def set_fill(self, fill: str) -> None:
         self._check_fill(fill)

@@ -32,7 +32,11 @@ def test_render_outputs_and_force(tmp_path):
     record = json.loads((out / "render.json").read_text())
     assert record["rig"]["views"] == 8 and len(record["frames"]) == 2
     assert "llvmpipe" in record["renderer"] or record["renderer"]
-    assert set(record["frames"][0]["timings_ms"]) >= {"gbuffer", "reproject", "holefill", "shade_interleave"}
+    stages = set(record["frames"][0]["timings_ms"])
+    assert stages >= {"gbuffer", "reproject", "holefill"}
+    # the panel pass ('auto' by default) is fused or shade-then-interleave
+    assert ("shade_interleave" in stages) == (record["panel_path"] == "fused")
+    assert ({"shade", "interleave"} <= stages) == (record["panel_path"] == "two-pass")
     # a second run refuses to overwrite, in one line, exit status 2
     again = hrtgl(*args, cwd=tmp_path)
     assert again.returncode == 2

@@ -101,6 +101,14 @@ def load_inputs(args):
     return scene, display
 
 
+def add_panel_pass_arg(p) -> None:
+    from ..stages.shade import PANEL_PASS_CHOICES
+    p.add_argument("--panel-pass", choices=PANEL_PASS_CHOICES, default="auto",
+                   help="how hrt/dibr make the panel: fused (shade and interleave in one pass), two-pass "
+                        "(shade every view pixel once, then interleave) or auto (the cheaper for the rig "
+                        "by the measured cost model; default); the panel is the same")
+
+
 def add_free_space_arg(p) -> None:
     p.add_argument("--free-space", action="store_true",
                    help="keep a background sample only where some reference sees the pixel's whole ray "

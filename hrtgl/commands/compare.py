@@ -9,7 +9,7 @@ from pathlib import Path
 from ..metrics import count_nonfinite, psnr_per_view
 from ..output import write_json
 from ..renderer import Renderer
-from .common import (add_free_space_arg, add_scene_args, cpu_count, frame_range, git_commit, load_inputs,
+from .common import (add_free_space_arg, add_panel_pass_arg, add_scene_args, cpu_count, frame_range, git_commit, load_inputs,
                      positive_int, rig_overrides, rig_record)
 
 
@@ -20,6 +20,7 @@ def add_parser(sub):
                                    "non-finite G-buffer values and per-stage timings.")
     add_scene_args(p)
     add_free_space_arg(p)
+    add_panel_pass_arg(p)
     p.add_argument("--method", default="hrt", help="method to compare against ECVIR (default hrt)")
     p.add_argument("--frames", type=positive_int, metavar="K", help="number of frames (default 1)")
     p.add_argument("--json", metavar="FILE", help="write the full results as JSON")
@@ -55,10 +56,12 @@ def run(args) -> int:
         from ..errors import HrtglError
         raise HrtglError(f"{args.json} exists; use --force to overwrite")
     frames = frame_range(args.frames, scene)
-    with Renderer(scene, display, fill=args.fill, free_space=args.free_space, **rig_overrides(args)) as r:
+    with Renderer(scene, display, fill=args.fill, free_space=args.free_space, panel_pass=args.panel_pass,
+                  **rig_overrides(args)) as r:
         rig = r.rig
         print(f"{scene.name}: {args.method} vs ecvir, {rig.views} views of {rig.view_size[0]}x{rig.view_size[1]}, "
-              f"{rig.refs} refs {list(rig.ref_views)}, fill {args.fill}, panel {display.width}x{display.height}")
+              f"{rig.refs} refs {list(rig.ref_views)}, fill {args.fill}, panel {display.width}x{display.height}, "
+              f"{r.panel_pass_for(args.method)} panel pass")
         print(f"renderer: {r.renderer_string}")
         results = []
         for frame in frames:
@@ -74,7 +77,8 @@ def run(args) -> int:
         if args.json:
             write_json(Path(args.json), {
                 "scene": str(scene.path), "display": display.name, "method": args.method, "fill": args.fill,
-                "free_space": args.free_space, "rig": rig_record(rig),
+                "free_space": args.free_space, "panel_pass": args.panel_pass,
+                "panel_path": r.panel_pass_for(args.method), "rig": rig_record(rig),
                 "renderer": r.renderer_string, "cpu_count": cpu_count(), "commit": git_commit(),
                 "command": sys.argv, "frames": results})
     return 0

@@ -5,7 +5,7 @@ from pathlib import Path
 
 from ..errors import HrtglError
 from ..output import prepare_out_dir, refuse_overwrite
-from .common import add_scene_args, load_inputs, positive_int, rig_overrides
+from .common import add_panel_pass_arg, add_scene_args, load_inputs, positive_int, rig_overrides
 
 
 def add_parser(sub):
@@ -14,6 +14,7 @@ def add_parser(sub):
                                    "the display's monitor, and change d_h, the viewing angle, N, M, the "
                                    "method, the fill and the camera live from the keyboard (H lists the keys).")
     add_scene_args(p, scene_optional=True)
+    add_panel_pass_arg(p)
     p.add_argument("--quilts", metavar="DIR",
                    help="instead of a scene: play the quilts in DIR (<name>_qs{cols}x{rows}a{aspect}.png, in name "
                         "order, looping), interleaved live for the display")
@@ -56,7 +57,7 @@ def run(args) -> int:
         raise HrtglError(f"--screenshots {shots}: not a folder")
     with Player(scene, display, method=args.method, fill=args.fill, monitor=args.monitor,
                 windowed=args.windowed, frames=args.frames, record=record, screenshots=shots,
-                **rig_overrides(args)) as player:
+                panel_pass=args.panel_pass, **rig_overrides(args)) as player:
         return player.run()
 
 

@@ -11,7 +11,7 @@ from ..errors import HrtglError
 from ..output import (file_sha256, make_quilt, prepare_out_dir, quilt_grid, quilt_name, refuse_overwrite,
                       remove_stale_temps, verify_png, write_json, write_png)
 from ..renderer import Renderer
-from .common import (add_free_space_arg, add_scene_args, cpu_count, frame_range, git_commit, load_inputs,
+from .common import (add_free_space_arg, add_panel_pass_arg, add_scene_args, cpu_count, frame_range, git_commit, load_inputs,
                      positive_int, rig_overrides, rig_record)
 
 
@@ -22,6 +22,7 @@ def add_parser(sub):
                                    "and per-stage timings.")
     add_scene_args(p)
     add_free_space_arg(p)
+    add_panel_pass_arg(p)
     p.add_argument("--method", default="hrt", help="hrt (default), ecvir, or another registered method")
     p.add_argument("--frames", type=positive_int, metavar="K", help="number of frames (default 1)")
     p.add_argument("--out", metavar="DIR", help="output folder (default out/<scene name>)")
@@ -136,7 +137,7 @@ def run(args) -> int:
     record = {
         "hrtgl": __version__, "commit": git_commit(), "command": sys.argv,
         "scene": str(scene.path), "display": display.name, "method": args.method, "fill": args.fill,
-        "free_space": bool(args.free_space),
+        "free_space": bool(args.free_space), "panel_pass": args.panel_pass,
         "rig": rig_record(rig),
         "panel_size": list(display.size), "renderer": None, "cpu_count": cpu_count(),
         "params": params, "frames": [],
@@ -147,8 +148,10 @@ def run(args) -> int:
         print(out / names[frames[-1]][0])
         print(f"all {len(frames)} frames verified; nothing to render")
         return 0
-    with Renderer(scene, display, rig, method=args.method, fill=args.fill, free_space=args.free_space) as r:
+    with Renderer(scene, display, rig, method=args.method, fill=args.fill, free_space=args.free_space,
+                  panel_pass=args.panel_pass) as r:
         record["renderer"] = r.renderer_string
+        record["panel_path"] = r.panel_pass_for()
         bar = tqdm(todo, desc="render", unit="frame", disable=len(todo) == 1, file=sys.stderr)
         for frame in bar:
             panel_name, quilt_file = names[frame]
@@ -171,7 +174,7 @@ def run(args) -> int:
         print(out / last["panel"])
         stages = ", ".join(f"{k} {v:.1f}" for k, v in last["timings_ms"].items() if k != "readback")
         print(f"{r.renderer_string}; {args.method}, {rig.views} views of {rig.view_size[0]}x{rig.view_size[1]}, "
-              f"{rig.refs} refs, panel {display.width}x{display.height}")
+              f"{rig.refs} refs, panel {display.width}x{display.height} ({r.panel_pass_for()} panel pass)")
         print(f"ms per stage: {stages}")
     return 0
 

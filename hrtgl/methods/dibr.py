@@ -16,6 +16,7 @@ from . import Method, register
 @register
 class DIBR(Method):
     name = "dibr"
+    reads_dense_views = True
 
     def references(self) -> ForwardViews:
         """The M reference views, shaded (colour array + the depth array the warp reads)."""
@@ -42,9 +43,8 @@ class DIBR(Method):
         self.dense().run(refs.target.depth_glo, r.cams, r.timer)
 
     def render_panel(self, framebuffer):
-        r = self.r
-        with r.timer.stage("warp_interleave"):
-            self.shading().render_panel(framebuffer, r.panel_map, r.scene, r.cams, self.references(), self.dense())
+        self.render_dense_panel(framebuffer, self.shading(), "warp_interleave", "warp_colors",
+                                self.references(), self.dense())
 
     def views(self):
         r = self.r

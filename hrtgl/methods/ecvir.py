@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 from ..stages.forward import ForwardViews
-from ..stages.interleave import ColorInterleave
 from . import Method, register
 
 
@@ -23,10 +22,7 @@ class ECVIR(Method):
             fwd.render(r.geometry, r.scene, r.view_buffer, frame)
 
     def render_panel(self, framebuffer):
-        r = self.r
-        inter = r.stage("interleave", (), lambda: ColorInterleave(r.ctx, r.programs))
-        with r.timer.stage("interleave"):
-            inter.render(framebuffer, r.panel_map, self.forward().colors, r.rig.views, r.rig.view_size)
+        self.interleave(framebuffer, self.forward().colors)
 
     def views(self):
         with self.r.timer.stage("readback"):

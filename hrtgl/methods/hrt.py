@@ -1,6 +1,6 @@
 """HRT, the hybrid rendering technique (Xing et al. 2020): reference G-buffers (stage 1),
-dense views by compute reprojection and hole filling (stage 2), deferred shading fused
-with interleaving (stages 3+4)."""
+dense views by compute reprojection and hole filling (stage 2), deferred shading and
+interleaving (stages 3+4: fused in one pass, or shade-then-interleave)."""
 from __future__ import annotations
 
 from ..stages.dense import DenseViews
@@ -12,6 +12,7 @@ from . import Method, register
 @register
 class HRT(Method):
     name = "hrt"
+    reads_dense_views = True
 
     def gbuffers(self) -> GBuffers:
         r = self.r
@@ -42,9 +43,8 @@ class HRT(Method):
 
     def render_panel(self, framebuffer):
         r = self.r
-        with r.timer.stage("shade_interleave"):
-            self.shading().render_panel(framebuffer, r.panel_map, r.scene, r.cams, r.view_buffer,
-                                        self.gbuffers(), self.dense())
+        self.render_dense_panel(framebuffer, self.shading(), "shade_interleave", "shade",
+                                r.view_buffer, self.gbuffers(), self.dense())
 
     def views(self):
         r = self.r

@@ -1,19 +1,62 @@
-"""Stages 3+4: deferred Blinn-Phong shading of the dense views, fused with interleaving.
+"""Stages 3+4: deferred Blinn-Phong shading of the dense views, and interleaving.
 
-``render_panel`` shades only the subpixels the panel shows, straight into the
-output framebuffer. ``render_views`` is the evaluation path: the same shading
-(glsl/common_dense.glsl) for every pixel of every view.
+Two panel paths give the same panel, bit for bit:
+- ``fused`` (``render_panel``): one fragment pass that shades only the subpixels
+  the panel shows, straight into the output framebuffer; its cost follows the
+  panel (3 shaded samples per panel pixel);
+- ``two-pass`` (``shade_colors`` then the colour interleave of stages/interleave.py):
+  every dense pixel shaded once into an RGBA8 array, then interleaved; its cost
+  follows N x W x H.
+:func:`choose_panel_pass` picks per rig from measured per-sample costs
+(panel_cost.json, written by tools/panel_pass_cost.py). ``render_views`` is the
+evaluation path: the same shading for every pixel of every view, read back.
 """
 from __future__ import annotations
+
+import functools
+import json
+from importlib import resources
 
 import numpy as np
 
 from .. import gl
+from ..errors import HrtglError
 from .common import (UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_DEPTH, UNIT_REF_MATERIAL,
                      UNIT_REF_NORMAL, VIEW_BUFFER, defines, read_layers, set_camera, set_lights,
                      set_uniform)
 
 EVAL_CHUNK = 64  # views written per layered draw in the evaluation path
+PANEL_PASSES = ("fused", "two-pass")   # and "auto": choose_panel_pass
+PANEL_PASS_CHOICES = (*PANEL_PASSES, "auto")
+PANEL_COST_FILE = "panel_cost.json"
+
+
+@functools.lru_cache(maxsize=1)
+def panel_cost() -> dict:
+    """Measured ns per sample of each panel path (tools/panel_pass_cost.py writes the file)."""
+    with resources.files(__package__).joinpath(PANEL_COST_FILE).open() as f:
+        return json.load(f)
+
+
+def check_panel_pass(name: str) -> None:
+    if name not in PANEL_PASS_CHOICES:
+        raise HrtglError(f"panel pass '{name}': must be one of {', '.join(PANEL_PASS_CHOICES)}")
+
+
+def choose_panel_pass(requested: str, method: str, views: int, view_size, panel_size,
+                      cost: dict | None = None) -> str:
+    """'fused' or 'two-pass' for ``requested`` ('auto' compares the two paths' modelled
+    cost: fused = c_fused x panel subpixels; two-pass = c_shade x N x W x H + c_interleave
+    x panel subpixels, with the method's constants from panel_cost.json)."""
+    check_panel_pass(requested)
+    if requested != "auto":
+        return requested
+    c = (cost or panel_cost())["methods"][method]
+    subpixels = 3 * panel_size[0] * panel_size[1]
+    samples = views * view_size[0] * view_size[1]
+    fused = c["fused_ns_per_subpixel"] * subpixels
+    two_pass = c["shade_ns_per_pixel"] * samples + c["interleave_ns_per_subpixel"] * subpixels
+    return "two-pass" if two_pass < fused else "fused"
 
 
 class DenseViewPasses:
@@ -30,6 +73,7 @@ class DenseViewPasses:
                                        fragment_shader=views_shader)
         self.panel_vao = ctx.vertex_array(self.panel_prog, [])
         self.views_vao = ctx.vertex_array(self.views_prog, [])
+        self.colors = self._colors_target = None   # the two-pass path's shaded views
 
     def _prepare(self, prog, scene, cams, *inputs):
         raise NotImplementedError
@@ -47,6 +91,28 @@ class DenseViewPasses:
         self._prepare(self.panel_prog, scene, cams, *inputs)
         panel_map.bind(self.panel_prog, cams.rig.views)
         self.panel_vao.render(vertices=3)
+
+    def shade_colors(self, scene, cams, *inputs):
+        """Every pixel of every view shaded once into an RGBA8 texture array of N layers
+        (the two-pass path's first pass; kept, and reallocated when N or W x H change)."""
+        w, h = cams.rig.view_size
+        n = cams.rig.views
+        if self.colors is None or self.colors.size != (w, h, n):
+            self._release_colors()
+            self.colors = self.ctx.texture_array((w, h, n), 4, dtype="f1")
+            self.colors.filter = (0x2600, 0x2600)  # GL_NEAREST
+            self._colors_target = gl.LayeredTarget(self.ctx, (w, h), n, [self.colors], depth=False)
+        self._colors_target.use(clear=False)   # every pixel of every layer is written
+        self._prepare(self.views_prog, scene, cams, *inputs)
+        set_uniform(self.views_prog, "layer_base", 0)
+        self.views_vao.render(vertices=3, instances=n)
+        return self.colors
+
+    def _release_colors(self):
+        if self._colors_target is not None:
+            self._colors_target.release()
+            self.colors.release()
+        self.colors = self._colors_target = None
 
     def render_views(self, scene, cams, *inputs) -> np.ndarray:
         """(N, H, W, 3) uint8 views, rows top-down."""
@@ -72,6 +138,7 @@ class DenseViewPasses:
     def release(self):
         if self.panel_vao is None:
             return
+        self._release_colors()
         self.panel_vao.release()
         self.views_vao.release()
         self.programs.put(self.panel_prog)

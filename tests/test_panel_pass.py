@@ -1,0 +1,80 @@
+"""The two panel paths (fused shade + interleave, shade-then-interleave) give the same
+panel, and 'auto' picks by the cost model."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from conftest import SCENES, interleave_reference
+from hrtgl.errors import HrtglError
+from hrtgl.renderer import Renderer
+from hrtgl.scene import load_scene
+from hrtgl.stages.shade import PANEL_PASSES, choose_panel_pass, panel_cost
+
+
+@pytest.mark.parametrize("method", ["hrt", "dibr"])
+@pytest.mark.parametrize("scene_name", ["knot.toml", "deep.toml"])
+def test_both_panel_paths_give_the_same_panel(ctx, small_display, method, scene_name):
+    scene = load_scene(SCENES / scene_name)
+    with Renderer(scene, small_display, ctx=ctx, views=8, refs=3, method=method, panel_pass="fused") as r:
+        fused = r.panel(0)
+        assert "interleave" not in r.timings
+        r.set_panel_pass("two-pass")
+        two = r.panel(0)
+        assert r.panel_pass_for() == "two-pass"
+        assert {"interleave"} <= set(r.timings)
+        np.testing.assert_array_equal(fused, two)
+        # the two-pass path's colour array is the evaluation path's views, interleaved
+        np.testing.assert_array_equal(two, interleave_reference(small_display, r.views(0)))
+        # a live change of N reallocates the colour array; both paths still agree
+        r.set_rig(views=5)
+        two = r.panel(0)
+        r.set_panel_pass("fused")
+        np.testing.assert_array_equal(two, r.panel(0))
+
+
+def test_auto_follows_the_cost_model():
+    cost = {"methods": {"hrt": {"fused_ns_per_subpixel": 50.0, "shade_ns_per_pixel": 40.0,
+                                "interleave_ns_per_subpixel": 5.0}}}
+    panel = (100, 100)                       # 30,000 subpixels: fused 1.5 ms
+    # two-pass: 40 x N x W x H + 5 x 30,000 ns; cheaper while N x W x H < 33,750
+    assert choose_panel_pass("auto", "hrt", 32, (32, 32), panel, cost) == "two-pass"   # 32,768 px
+    assert choose_panel_pass("auto", "hrt", 33, (32, 32), panel, cost) == "fused"      # 33,792 px
+    assert choose_panel_pass("auto", "hrt", 1, (16, 16), panel, cost) == "two-pass"
+    for name in PANEL_PASSES:
+        assert choose_panel_pass(name, "hrt", 1, (16, 16), panel, cost) == name
+
+
+def test_auto_at_the_seed_rig_and_small_views():
+    """With the constants measured on this machine (panel_cost.json), small views on the 8K
+    panel take the two-pass path, and every constant is a positive number."""
+    cost = panel_cost()
+    for method in ("hrt", "dibr"):
+        c = cost["methods"][method]
+        assert all(v > 0 for v in c.values())
+        assert choose_panel_pass("auto", method, 24, (320, 240), (7680, 4320)) == "two-pass"
+
+
+def test_bad_panel_pass_is_refused(knot, small_display, ctx):
+    with pytest.raises(HrtglError, match="panel pass 'both': must be one of fused, two-pass, auto"):
+        Renderer(knot, small_display, ctx=ctx, views=4, refs=2, panel_pass="both")
+
+
+def test_ecvir_has_one_panel_path(knot, small_display, ctx):
+    with Renderer(knot, small_display, ctx=ctx, views=4, refs=2, panel_pass="two-pass", method="ecvir") as r:
+        assert r.panel_pass_for() == "fused"
+        assert r.panel_pass_for("hrt") == "two-pass"
+
+
+def test_render_records_the_panel_path(tmp_path):
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "hrtgl", "render", str(SCENES / "knot.toml"), "--display", "test-small",
+           "--views", "4", "--refs", "2", "--view-size", "64x48", "--panel-pass", "two-pass", "--out", str(out)]
+    done = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert done.returncode == 0, done.stderr
+    record = json.loads((out / "render.json").read_text())
+    assert record["panel_pass"] == "two-pass" and record["panel_path"] == "two-pass"
+    assert {"shade", "interleave"} <= set(record["frames"][0]["timings_ms"])
+    assert "two-pass panel pass" in done.stdout
