@@ -4,7 +4,8 @@
 // nearest reference's sample or the other references' best sample is background and no
 // reference sees the pixel's whole ray free, the sample is withdrawn: the nearest one's
 // becomes UNPROVEN_KEY (holefill.comp treats it as a hole, and shows it only in a row
-// with nothing else), the others' becomes empty.
+// with nothing else), the other references' becomes empty (0 in the complemented link
+// image, reproject.comp).
 layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 
 #include "common_keys.glsl"
@@ -24,10 +25,10 @@ void main() {
     ivec3 g = ivec3(gl_GlobalInvocationID);
     if (g.x >= VIEW_W || g.y >= VIEW_H) return;
     uint key = imageLoad(dense_keys, g).r;
-    uint ranked = imageLoad(dense_links, g).r;
+    uint ranked = ~imageLoad(dense_links, g).r;   // complemented (reproject.comp)
     bool bg_key = key != EMPTY_KEY && key_depth(key) == DEPTH_MAX;
     bool bg_other = ranked != EMPTY_KEY && ranked_depth(ranked) == DEPTH_MAX;
     if (!(bg_key || bg_other) || background_seen(g.z, g.x, g.y)) return;
     if (bg_key) imageStore(dense_keys, g, uvec4(UNPROVEN_KEY));
-    if (bg_other) imageStore(dense_links, g, uvec4(EMPTY_KEY));
+    if (bg_other) imageStore(dense_links, g, uvec4(0u));
 }

@@ -10,12 +10,15 @@
 //   between two pixels of one surface it interpolates as above.
 // One invocation per (row, view), one pass over the row; 8 bytes per dense pixel:
 // the key (r32ui) and the link (r32ui: signed offset to the partner << 16 | weight).
-// On entry the link image holds the other references' ranked keys (reproject.comp, less
-// the background samples freespace.comp could not prove; their keys are UNPROVEN_KEY). A
-// pixel takes the nearest of them where the target's nearest reference left it empty,
-// or where that reference saw only a surface farther than theirs and nothing as near
-// within 2 pixels (an occluder outside its frame; not a silhouette that the references
-// place a little apart, nor a surface seen at a grazing angle).
+// On entry the link image holds the complement of the other references' best ranked key,
+// 0 where none (reproject.comp: the other bracketing reference, or where the bracketing
+// pair left the pixel empty, the farther ones; farwarp.comp), less the background samples
+// freespace.comp could not prove (the nearest reference's become UNPROVEN_KEY, the
+// others' 0). A pixel takes the other references' sample where the target's nearest
+// reference left it empty, or where that reference saw only a surface farther than theirs
+// and nothing as near within 2 pixels (an occluder outside its frame; not a silhouette
+// that the references place a little apart, nor a surface seen at a grazing angle). A
+// reached pixel's link is 0 already unless another reference's sample was there.
 layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 
 #include "common_keys.glsl"
@@ -118,7 +121,8 @@ void main() {
     for (int x = 0; x < VIEW_W; ++x) {
         uint after2 = x + 2 < VIEW_W ? load_key(x + 2, y, v, unproven) : EMPTY_KEY;
         // read before this pixel's link is written: runs are written only behind x
-        uint ranked = imageLoad(dense_links, ivec3(x, y, v)).r;
+        uint raw = imageLoad(dense_links, ivec3(x, y, v)).r;
+        uint ranked = ~raw;
         uint other = EMPTY_KEY;
         if (ranked != EMPTY_KEY) {
             uint ref = ref_of_rank[v * N_REFS + int(ranked_rank(ranked))];
@@ -142,7 +146,7 @@ void main() {
         after1 = after2;
         if (key != EMPTY_KEY) {
             if (x - left > 1) fill_run(y, v, left + 1, x, left, x);
-            imageStore(dense_links, ivec3(x, y, v), uvec4(0u));
+            if (raw != 0u) imageStore(dense_links, ivec3(x, y, v), uvec4(0u));
             left = x;
         } else {
             holes_here += 1u;

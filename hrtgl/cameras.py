@@ -256,18 +256,55 @@ class CameraArray:
         return self.view_records(self.rig.ref_views, self.guard)
 
     def reference_ranks(self) -> np.ndarray:
-        """(N, M) uint32: for target view v, the rank of reference r by distance (ties: lower index).
+        """(N, M) uint32: for target view v, the rank of reference r (see reference_ranks)."""
+        return reference_ranks(self.rig.views, self.rig.ref_views)
 
-        Rank 0 (the nearest reference) resolves first in the dense stage; the
-        others fill only what it left empty (and a rank cut-off can skip the farthest).
-        """
-        refs = np.asarray(self.rig.ref_views)
-        ranks = np.zeros((self.rig.views, len(refs)), dtype=np.uint32)
-        for v in range(self.rig.views):
-            dist = np.abs(refs - v)   # camera offsets are linear in the index
-            order = np.lexsort((np.arange(len(refs)), dist))
-            ranks[v, order] = np.arange(len(refs))
-        return ranks
+
+def bracketing_refs(views: int, ref_views) -> np.ndarray:
+    """(N, 2) int: for each view, the indices of the references that bracket it, nearer first
+    (ties: the lower index): the nearest reference at or below the view's index and the nearest
+    at or above. The second is -1 where there is only one: at a reference's own view, and
+    beyond the outermost references (only with one reference: the others include both ends)."""
+    refs = np.asarray(ref_views)
+    out = np.full((views, 2), -1, dtype=np.int64)
+    for v in range(views):
+        below, above = np.flatnonzero(refs <= v), np.flatnonzero(refs >= v)
+        pair = sorted({int(i) for i in (below[-1:].tolist() + above[:1].tolist())},
+                      key=lambda i: (abs(int(refs[i]) - v), i))
+        out[v, :len(pair)] = pair
+    return out
+
+
+def reference_ranks(views: int, ref_views) -> np.ndarray:
+    """(N, M) uint32: for target view v, the rank of reference r. The bracketing references
+    come first (rank 0: the nearer one, which resolves in the dense keys; rank 1: the other
+    one), then the farther ones by distance (ties: the lower index), which the dense stage
+    asks only for pixels the bracketing ones leave without a sample. With references spread
+    evenly (reference_indices) this is the order by distance."""
+    refs = np.asarray(ref_views)
+    pairs = bracketing_refs(views, refs)
+    ranks = np.zeros((views, len(refs)), dtype=np.uint32)
+    for v in range(views):
+        first = [int(i) for i in pairs[v] if i >= 0]
+        rest = sorted((i for i in range(len(refs)) if i not in first), key=lambda i: (abs(int(refs[i]) - v), i))
+        ranks[v, first + rest] = np.arange(len(refs))
+    return ranks
+
+
+def warp_spans(views: int, ref_views) -> np.ndarray:
+    """(M, 4) int32 for the dense warp: reference r brackets views [s0, s1) (contiguous), and
+    of those it is the nearer bracketing reference for [p0, p1) (contiguous, inside)."""
+    pairs = bracketing_refs(views, ref_views)
+    out = np.zeros((len(ref_views), 4), dtype=np.int32)
+    for r in range(len(ref_views)):
+        for col, sel in ((0, (pairs == r).any(axis=1)), (2, pairs[:, 0] == r)):
+            idx = np.flatnonzero(sel)
+            if idx.size == 0:
+                out[r, col:col + 2] = 0
+                continue
+            assert idx[-1] - idx[0] + 1 == idx.size, (r, idx)
+            out[r, col:col + 2] = idx[0], idx[-1] + 1
+    return out
 
 
 def check_in_view(scene: Scene, meshes, cams: "CameraArray", frame: int = 0) -> None:

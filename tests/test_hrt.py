@@ -126,13 +126,15 @@ def background_seen_model(z, cams, rig):
     return seen
 
 
-def numpy_dense(z, cams, lay, fill, free_space=False):
+def numpy_dense(z, cams, lay, fill, free_space=False, warp_refs=None):
     """Reference model of stage 2 from the method notes: forward warp by
     dx * (1 - d_h / z) * W / w_zpp, nearest surface wins (ties: lower reference,
-    then lower column); the target's nearest reference first; the others, nearest
-    reference first, where it left nothing or saw only something farther with
-    nothing as near within 2 pixels; background samples only where the free-space
-    test proves them; then the row fill."""
+    then lower column); each view from the references that bracket it, the nearer one
+    first; the other one where the nearer left nothing or saw only something farther
+    with nothing as near within 2 pixels; the farther references (nearest first) only
+    where the bracketing pair left no sample; background samples only where the
+    free-space test proves them; then the row fill."""
+    from hrtgl.cameras import bracketing_refs
     from hrtgl.stages.dense import same_surface_bins
     from hrtgl.stages.common import CRACK_SURFACE, SAME_SURFACE
     tol = same_surface_bins(lay, cams.camera.near, cams.camera.far, SAME_SURFACE)
@@ -141,29 +143,48 @@ def numpy_dense(z, cams, lay, fill, free_space=False):
     m, h, w = z.shape
     n = rig.views
     refs = rig.ref_views
+    warp_refs = min(m, warp_refs or m)
     ranks = cams.reference_ranks()
+    pairs = bracketing_refs(n, refs)
     near, far = cams.camera.near, cams.camera.far
-    primary = np.full((n, h, w), EMPTY_KEY, np.uint64)
-    others = np.full((n, h, w), EMPTY_KEY, np.uint64)   # (rank, key) order: nearest reference first
-    other_rank = np.full((n, h, w), 1 << 30, np.int64)
     px_per_unit = np.float32(w / cams.zpp_width)
-    for r in range(m):
+    yy = np.broadcast_to(np.arange(h)[:, None], (h, w))
+
+    def samples(r, v):
+        """(rows, target columns, keys) of reference r's pixels that land in view v."""
         bg = ~np.isfinite(z[r])
         zr = np.where(bg, far, z[r]).astype(np.float32)
         factor = np.where(bg, px_per_unit, (np.float32(1) - np.float32(rig.zero_parallax) / zr) * px_per_unit)
         dbin = np.where(bg, lay.depth_max, lay.depth_bin(zr, near, far))
-        for v in range(n):
-            dx = np.float32(cams.offsets[v]) - np.float32(cams.offsets[refs[r]])
-            tx = np.floor(np.arange(w, dtype=np.float32)[None, :] + np.float32(0.5) + dx * factor).astype(np.int64)
-            key = lay.pack(dbin, r, np.broadcast_to(np.arange(w), (h, w))).astype(np.uint64)
-            ok = (tx >= 0) & (tx < w)
-            yy = np.broadcast_to(np.arange(h)[:, None], (h, w))
-            if ranks[v, r] == 0:
-                np.minimum.at(primary[v], (yy[ok], tx[ok]), key[ok])
+        dx = np.float32(cams.offsets[v]) - np.float32(cams.offsets[refs[r]])
+        tx = np.floor(np.arange(w, dtype=np.float32)[None, :] + np.float32(0.5) + dx * factor).astype(np.int64)
+        key = lay.pack(dbin, r, np.broadcast_to(np.arange(w), (h, w))).astype(np.uint64)
+        ok = (tx >= 0) & (tx < w)
+        return yy[ok], tx[ok], key[ok]
+
+    primary = np.full((n, h, w), EMPTY_KEY, np.uint64)
+    others = np.full((n, h, w), EMPTY_KEY, np.uint64)   # (rank, key) order: nearest reference first
+    other_rank = np.full((n, h, w), 1 << 30, np.int64)
+
+    def offer(v, r, where=None):
+        for y_, x_, k_ in zip(*samples(r, v)):
+            if where is not None and not where[y_, x_]:
                 continue
-            for y_, x_, k_ in zip(yy[ok], tx[ok], key[ok]):
-                if (ranks[v, r], k_) < (other_rank[v, y_, x_], others[v, y_, x_]):
-                    other_rank[v, y_, x_], others[v, y_, x_] = ranks[v, r], k_
+            if (ranks[v, r], k_) < (other_rank[v, y_, x_], others[v, y_, x_]):
+                other_rank[v, y_, x_], others[v, y_, x_] = ranks[v, r], k_
+
+    numpy_dense.farther = 0
+    for v in range(n):
+        y_, x_, k_ = samples(int(pairs[v, 0]), v)
+        np.minimum.at(primary[v], (y_, x_), k_)
+        if pairs[v, 1] >= 0 and warp_refs >= 2:
+            offer(v, int(pairs[v, 1]))
+        if warp_refs > 2:
+            still_empty = (primary[v] == EMPTY_KEY) & (others[v] == EMPTY_KEY)
+            first_far = 2 if pairs[v, 1] >= 0 else 1
+            for r in np.argsort(ranks[v])[first_far:warp_refs]:
+                offer(v, int(r), still_empty)
+            numpy_dense.farther += int(np.count_nonzero(still_empty & (others[v] != EMPTY_KEY)))
     depth_of = lambda k: int(lay.unpack(k)[0])
     unproven_key = int(lay.pack(lay.depth_max, 0, (1 << lay.x_bits) - 1))
     seen = background_seen_model(z, cams, rig) if free_space else (lambda v, x, y: True)
@@ -242,21 +263,47 @@ def numpy_dense(z, cams, lay, fill, free_space=False):
     return out.astype(np.uint32), links.astype(np.uint32)
 
 
-@pytest.mark.parametrize("free_space", [False, True])
-@pytest.mark.parametrize("fill", ["linear", "background"])
-def test_dense_stage_matches_numpy_model(ctx, fill, free_space):
+def small_rig(w, h, n=7, m=3):
     cam = Camera(position=(0, 0, 5), target=(0, 0, 0), fov_y=40.0, near=0.5, far=50.0)
-    w, h, n, m = 48, 7, 7, 3
     rig = Rig(views=n, refs=m, zero_parallax=5.0, spacing=spacing_from_angle(60, 5.0, n), viewing_angle=60,
               view_size=(w, h))
     cams = CameraArray(cam, rig)
     lay = key_layout(w, m, cam.near, cam.far)
-    rng = np.random.default_rng(3)
 
     def level(z):   # the centre of z's depth bin: GPU and numpy float32 logs then agree on the bin
         b = lay.depth_bin(z, cam.near, cam.far)
         return cam.near * (cam.far / cam.near) ** ((b + 0.5) / (lay.depth_max - 1))
 
+    return cam, cams, lay, level
+
+
+def run_dense(ctx, cams, lay, z, fill="linear", free_space=False, warp_refs=None):
+    """The GPU dense stage on reference view depths ``z`` (M, H, W; inf = nothing drawn):
+    (keys, links, stats, z as float32 depth buffers give it back)."""
+    cam = cams.camera
+    m, h, w = z.shape
+    raw = np.where(np.isfinite(z), cam.near * cam.far / (z * (cam.far - cam.near)) - cam.near / (cam.far - cam.near), 0)
+    raw = raw.astype(np.float32)
+    z32 = np.where(raw > 0, cam.near * cam.far / (raw.astype(np.float64) * (cam.far - cam.near) + cam.near), np.inf)
+    programs = ProgramCache(ctx)
+    gbuf = GBuffers(ctx, programs, (w, h), m)
+    dense = DenseViews(ctx, programs, cams, lay, fill, warp_refs=warp_refs, free_space=free_space)
+    try:
+        gl.write_depth_array(gbuf.target.depth_glo, raw[:, ::-1])
+        dense.run(gbuf.target.depth_glo, cams, StageTimer(ctx))
+        return dense.read_keys(), dense.read_links(), dense.stats(), z32
+    finally:
+        dense.release()
+        gbuf.release()
+        programs.release()
+
+
+@pytest.mark.parametrize("free_space", [False, True])
+@pytest.mark.parametrize("fill", ["linear", "background"])
+def test_dense_stage_matches_numpy_model(ctx, fill, free_space):
+    w, h, m = 48, 7, 3
+    cam, cams, lay, level = small_rig(w, h, m=m)
+    rng = np.random.default_rng(3)
     # two surfaces at known depths (a near band over a far plane), some background, per reference
     z = np.full((m, h, w), level(12.0))
     z[:, :, 15:27] = level(3.0)
@@ -266,21 +313,7 @@ def test_dense_stage_matches_numpy_model(ctx, fill, free_space):
     # the background beside it shifts into its cracks
     z[:, 5] = np.inf
     z[:, 5, 8:40] = level(np.geomspace(0.8, 4.0, 32))
-    raw = np.where(np.isfinite(z), cam.near * cam.far / (z * (cam.far - cam.near)) - cam.near / (cam.far - cam.near), 0)
-    raw = raw.astype(np.float32)
-    z32 = np.where(raw > 0, cam.near * cam.far / (raw.astype(np.float64) * (cam.far - cam.near) + cam.near), np.inf)
-    programs = ProgramCache(ctx)
-    gbuf = GBuffers(ctx, programs, (w, h), m)
-    dense = DenseViews(ctx, programs, cams, lay, fill, free_space=free_space)
-    try:
-        gl.write_depth_array(gbuf.target.depth_glo, raw[:, ::-1])
-        dense.run(gbuf.target.depth_glo, cams, StageTimer(ctx))
-        keys, links = dense.read_keys(), dense.read_links()
-        stats = dense.stats()
-    finally:
-        dense.release()
-        gbuf.release()
-        programs.release()
+    keys, links, stats, z32 = run_dense(ctx, cams, lay, z, fill, free_space)
     ref_keys, ref_links = numpy_dense(z32, cams, lay, fill, free_space)
     assert np.array_equal(keys, ref_keys)
     assert np.array_equal(links, ref_links)
@@ -288,9 +321,46 @@ def test_dense_stage_matches_numpy_model(ctx, fill, free_space):
     assert numpy_dense.overridden > 0      # the input exercises the other references' override ...
     assert numpy_dense.cracks > 0          # ... and the crack test
     assert (numpy_dense.unproven > 0) == free_space   # ... and the free-space test
+    assert numpy_dense.farther > 0         # ... and the farther references, where the bracketing pair left nothing
     # the known winner: where the near band lands, it hides the far plane
     depth, _, _ = lay.unpack(keys[:, 1])
     assert np.any(depth == lay.depth_bin(3.0, cam.near, cam.far))
+
+
+@pytest.mark.parametrize("warp_refs", [None, 2])
+def test_bracketing_references_first(ctx, warp_refs):
+    """View 4 of 7, references at views 0, 3, 6 (indices 0, 1, 2): bracketed by 1 (nearer) and 2;
+    0 is farther. Row 0: all three see a plane at depth 40, reference 0 also a nearer surface
+    (depth 12) that lands on columns 41-47, where the plane of reference 1 lands too, and that of
+    reference 2 on 41-46 only. A depth test over every reference would show reference 0's surface
+    there; the bracketing rule shows reference 1's plane, even at column 47, which reference 2
+    leaves empty (the old rule's "occluder outside the frame"). Row 1: at column 20 neither
+    bracketing reference lands (each one's shift jumps there), reference 0 does: the farther
+    reference serves it, unless warp_refs = 2 (the pair only): then it is a hole. (The depths
+    need not be consistent between the references: the rule is about where samples land.)"""
+    w, h = 48, 2
+    cam, cams, lay, level = small_rig(w, h)
+    z = np.full((3, h, w), level(40.0))
+    z[0, 0, 40:] = level(12.0)
+    z[1, 1, :20], z[1, 1, 20:] = level(3.0), np.inf
+    z[2, 1, :21], z[2, 1, 21:] = np.inf, level(3.0)
+    z[0, 1] = level(12.0)
+    keys, links, stats, z32 = run_dense(ctx, cams, lay, z, warp_refs=warp_refs)
+    ref_keys, ref_links = numpy_dense(z32, cams, lay, "linear", warp_refs=warp_refs)
+    assert np.array_equal(keys, ref_keys) and np.array_equal(links, ref_links)
+    depth, ref, x = lay.unpack(keys[4])
+    # the input is what the docstring says: reference 0's nearer surface lands on 41-47 of view 4
+    shift = cams.disparity_px(z32[0, 0, 40:], cams.offsets[4] - cams.offsets[0])
+    assert np.array_equal(np.floor(np.arange(40, w) + 0.5 + shift).astype(int), np.arange(41, w + 1))
+    assert np.all(ref[0] == 1) and np.all(depth[0] == lay.depth_bin(40.0, cam.near, cam.far))
+    assert np.array_equal(x[0], np.arange(w))   # reference 1's plane, column for column
+    assert links[4, 0].max() == 0               # every pixel reached
+    if warp_refs is None:
+        assert ref[1, 20] == 0 and x[1, 20] == 19 and links[4, 1, 20] == 0
+        assert depth[1, 20] == lay.depth_bin(12.0, cam.near, cam.far)
+    else:
+        # a hole: it takes its left neighbour (next to the background on its right, no interpolation)
+        assert keys[4, 1, 20] == keys[4, 1, 19] and ref[1, 20] == 1 and links[4, 1, 20] == 0
 
 
 # ------------------------------------------------------------------ renders

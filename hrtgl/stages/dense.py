@@ -3,6 +3,10 @@
 Per dense pixel, 8 bytes: the packed depth key of the reference pixel it shows
 (r32ui, resolved with imageAtomicMin; holes get a neighbour's key) and a link
 (r32ui) to the partner pixel and weight where the hole fill interpolates.
+Each view is warped from the two references that bracket it (cameras.bracketing_refs):
+the nearer one into the keys, the other one into the links where the nearer left the
+pixel empty or saw something farther; the farther references only serve the pixels the
+pair leaves without a sample (asked by the hole fill, row by row).
 See glsl/common_keys.glsl, reproject.comp and holefill.comp.
 """
 from __future__ import annotations
@@ -13,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import gl
+from ..cameras import warp_spans
 from ..errors import HrtglError
 from .common import (BOUNDS_BLOCK, BOUNDS_BUFFER, CRACK_SURFACE, FILL_MODES, HOLEFILL_WG, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, RANK_BUFFER, REF_OF_RANK_BUFFER, REPROJECT_WG,
                      STATS_BUFFER, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_DEPTH, barrier, defines,
@@ -22,6 +27,7 @@ EMPTY_KEY = 0xFFFFFFFF
 BYTES_PER_PIXEL = 8
 MIN_SEPARATION = 1e-3  # surfaces this fraction of the depth range apart must never swap
 MAX_DEPTH_BITS = 20    # float32 log() resolves ~1e-7 of the log range: finer bins would be noise
+FAR_ROWS_BUFFER = 7    # emptyrows.comp -> farwarp.comp: the target rows the bracketing pair left pixels empty in
 
 
 @dataclass(frozen=True)
@@ -82,8 +88,10 @@ def same_surface_bins(layout: KeyLayout, near: float, far: float, rel: float) ->
 class DenseViews:
     def __init__(self, ctx, programs, cams, layout: KeyLayout, fill: str, warp_refs: int | None = None,
                  free_space: bool = False):
-        """``warp_refs``: how many references (nearest first) each target view warps;
-        default all of them. ``free_space``: run the free-space test of background samples
+        """``warp_refs``: how many references, bracketing first (cameras.reference_ranks),
+        may serve a dense view: 1 the nearer bracketing one only, 2 the bracketing pair, more
+        also the farther ones, for the pixels the pair leaves without a sample; default all
+        of them. ``free_space``: run the free-space test of background samples
         (depthbounds.comp, freespace.comp) before the hole fill."""
         self.ctx = ctx
         self.programs = programs
@@ -98,11 +106,22 @@ class DenseViews:
         extra = dict(N_REFS=self.refs, WARP_REFS=self.warp_refs, N_VIEWS=self.views, VIEW_W=w, VIEW_H=h, FILL_MODE=FILL_MODES[fill],
                      SAME_SURFACE_BINS=same_surface_bins(layout, cam.near, cam.far, SAME_SURFACE),
                      CRACK_SURFACE_BINS=same_surface_bins(layout, cam.near, cam.far, CRACK_SURFACE),
+                     VIEW_WORDS=math.ceil(self.views / 32), FAR_ROWS_BUFFER=FAR_ROWS_BUFFER,
                      WG_X=REPROJECT_WG[0], WG_Y=REPROJECT_WG[1], **layout.defines())
         # references are at most twice the view width (cameras.guard_pixels caps the guard band)
         self.bounds_stride = 2 + math.ceil(2 * w / BOUNDS_BLOCK) + 1   # row min, row max, block mins
         extra.update(BOUNDS_BLOCK=BOUNDS_BLOCK, BOUNDS_STRIDE=self.bounds_stride)
-        self.reproject = programs.compute("reproject.comp", defines(**extra))
+        self.reproject = programs.compute("reproject.comp", defines(**dict(extra, WARP_PASS=0)))
+        # the other bracketing reference (none with one reference, or warp_refs = 1)
+        self.reproject_other = (programs.compute("reproject.comp", defines(**dict(extra, WARP_PASS=1)))
+                                if self.warp_refs >= 2 else None)
+        # the farther references, for what the bracketing pair leaves empty
+        self.far = self.warp_refs > 2
+        self.emptyrows = self.farwarp = self.far_rows = None
+        if self.far:
+            self.emptyrows = programs.compute("emptyrows.comp", defines(**dict(extra, WG_X=HOLEFILL_WG)))
+            self.farwarp = programs.compute("farwarp.comp", defines(**extra))
+            self.far_rows = ctx.buffer(reserve=4 * (h * math.ceil(self.views / 32) + 2 * self.views * h))
         self.holefill = programs.compute("holefill.comp", defines(**dict(extra, WG_X=HOLEFILL_WG)))
         self.free_space = free_space
         self.depthbounds = self.freespace = self.bounds_buffer = None
@@ -118,17 +137,19 @@ class DenseViews:
         self.rank_buffer = ctx.buffer(ranks.astype(np.uint32).tobytes())
         self.ref_of_rank_buffer = ctx.buffer(np.argsort(ranks, axis=1).astype(np.uint32).tobytes())
         self.stats_buffer = ctx.buffer(reserve=8)
-        for prog in (self.reproject, self.freespace):
+        spans = warp_spans(rig.views, rig.ref_views)
+        for prog in (self.reproject, self.reproject_other, self.farwarp, self.freespace):
             if prog is None:
                 continue
             set_uniform(prog, "ref_view", np.asarray(rig.ref_views, dtype=np.int32))
+            set_uniform(prog, "warp_span", spans.astype(np.int32))
 
     def run(self, depth_glo: int, cams, timer) -> None:
         """Clear, reproject, fill, from the references' depth array ``depth_glo``.
         ``cams``: the current camera array (d_h and spacing may change between frames
         without reallocating anything)."""
         w, h = self.size
-        for prog in (self.reproject, self.freespace, self.depthbounds):
+        for prog in (self.reproject, self.reproject_other, self.farwarp, self.freespace, self.depthbounds):
             if prog is None:
                 continue
             set_camera(prog, cams)
@@ -136,16 +157,27 @@ class DenseViews:
             set_uniform(prog, "ref_depth", UNIT_REF_DEPTH)
         with timer.stage("clear"):
             gl.clear_texture_u32(self.keys.glo, EMPTY_KEY)
-            gl.clear_texture_u32(self.links.glo, EMPTY_KEY)
+            gl.clear_texture_u32(self.links.glo, 0)   # complemented ranked keys: 0 = none
             self.stats_buffer.write(np.zeros(2, np.uint32).tobytes())
+            if self.far_rows is not None:
+                self.far_rows.clear()
         with timer.stage("reproject"):
             gl.bind_texture_array(UNIT_REF_DEPTH, depth_glo)
             self.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
             self.links.bind_to_image(LINK_IMAGE, read=True, write=True)
-            self.rank_buffer.bind_to_storage_buffer(RANK_BUFFER)
             gx, gy = REPROJECT_WG
             self.reproject.run(math.ceil(cams.ref_size[0] / gx), math.ceil(h / gy), self.refs)
-            barrier(self.ctx, "image")
+            barrier(self.ctx, "image")    # the other reference's pass reads the keys
+            if self.reproject_other is not None:
+                self.reproject_other.run(math.ceil(cams.ref_size[0] / gx), math.ceil(h / gy), self.refs)
+                barrier(self.ctx, "image")
+            if self.far:
+                self.far_rows.bind_to_storage_buffer(FAR_ROWS_BUFFER)
+                self.emptyrows.run(math.ceil(w / HOLEFILL_WG), h, self.views)
+                barrier(self.ctx, "storage")
+                self.rank_buffer.bind_to_storage_buffer(RANK_BUFFER)
+                self.farwarp.run(math.ceil(cams.ref_size[0] / gx), math.ceil(h / gy), self.refs)
+                barrier(self.ctx, "image")
         if self.free_space:
             with timer.stage("free_space"):
                 if cams.ref_size[0] > 2 * w + BOUNDS_BLOCK:
@@ -189,11 +221,14 @@ class DenseViews:
     def release(self):
         if self.keys is not None:
             self.programs.put(self.reproject)
+            for prog in (self.reproject_other, self.emptyrows, self.farwarp):
+                if prog is not None:
+                    self.programs.put(prog)
             self.programs.put(self.holefill)
             if self.free_space:
                 self.programs.put(self.depthbounds)
                 self.programs.put(self.freespace)
-        for name in ("keys", "links", "rank_buffer", "ref_of_rank_buffer", "stats_buffer", "bounds_buffer"):
+        for name in ("keys", "links", "rank_buffer", "ref_of_rank_buffer", "stats_buffer", "bounds_buffer", "far_rows"):
             obj = getattr(self, name, None)
             if obj is not None:
                 obj.release()
