@@ -1,37 +1,35 @@
 // Stage 3, HRT's deferred shading of a dense pixel: the G-buffer attributes of the
 // reference samples the dense view names (common_dense.glsl) are mixed, then shaded
-// with Blinn-Phong from the target view's own eye.
+// with Blinn-Phong from the target view's own eye. Each of the two samples is one
+// RGBA32UI texel read (common_gbuffer.glsl) and one material record.
 #include "common_dense.glsl"
+#include "common_materials.glsl"
 #include "common_shading.glsl"
 
-uniform sampler2DArray ref_normal;
-uniform usampler2DArray ref_material;
+uniform usampler2DArray ref_attributes;
 uniform vec3 background;
 
-struct Attributes {
-    vec3 n;
-    vec3 kd;
-    vec3 ks;
-    float shininess;
-};
-
-Attributes fetch_attributes(ivec3 at) {
-    Attributes s;
-    s.n = decode_normal(texelFetch(ref_normal, at, 0).rg);
-    decode_material(texelFetch(ref_material, at, 0).rg, s.kd, s.ks, s.shininess);
-    return s;
+float sample_z(uvec4 s) {
+    float z = attribute_z(s);
+    return z > 0.0 ? z : far_plane;
 }
 
 vec3 shade_dense(int view, ivec2 px) {
-    DenseLookup q = dense_lookup(view, px);
-    Attributes a = fetch_attributes(q.a);
-    Attributes b = fetch_attributes(q.b);
-    vec3 n = safe_normalize(mix(a.n, b.n, q.t), a.n);
-    vec3 kd = mix(a.kd, b.kd, q.t);
-    vec3 ks = mix(a.ks, b.ks, q.t);
-    float shininess = mix(a.shininess, b.shininess, q.t);
+    DenseKeys k = dense_keys_at(view, px);
+    uvec4 sa = texelFetch(ref_attributes, k.a, 0);
+    float za = sample_z(sa);
+    DensePartner p = dense_partner(k, view, px, za);
+    uvec4 sb = texelFetch(ref_attributes, p.b, 0);
+    DenseLookup q = dense_weights(k, p, za, sample_z(sb), attribute_z(sb) > 0.0);
+    MaterialRecord ma = materials[attribute_material(sa)];
+    MaterialRecord mb = materials[attribute_material(sb)];
+    vec3 na = attribute_normal(sa);
+    vec3 n = safe_normalize(mix(na, attribute_normal(sb), q.t), na);
+    vec3 kd = mix(ma.diffuse.rgb * attribute_texture_color(sa), mb.diffuse.rgb * attribute_texture_color(sb), q.t);
+    vec3 ks = mix(ma.specular.rgb, mb.specular.rgb, q.t);
+    float shininess = mix(ma.specular.a, mb.specular.a, q.t);
     vec3 eye = view_eye(view);
-    vec3 p = view_point(eye, view, vec2(px) + 0.5, vec2(view_size), q.z);
-    vec3 color = blinn_phong(p, n, eye, kd, ks, shininess);
+    vec3 p_world = view_point(eye, view, vec2(px) + 0.5, vec2(view_size), q.z);
+    vec3 color = blinn_phong(p_world, n, eye, kd, ks, shininess);
     return q.bg ? background : color;
 }

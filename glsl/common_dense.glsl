@@ -10,6 +10,12 @@
 //   by the sub-pixel distance, when both lie on one surface (1-D resampling along the
 //   row; rows map onto rows exactly, so this is the whole reconstruction).
 // EMPTY_KEY (a row nothing reached) decodes as background.
+//
+// In three steps, so that each method reads its reference samples once (HRT: one
+// attribute texel that holds the depth too; DIBR: depth and colour):
+//   DenseKeys k = dense_keys_at(view, px);              A, and B where the pixel is a hole
+//   DensePartner b = dense_partner(k, view, px, za);    B given A's view depth
+//   DenseLookup q = dense_weights(k, b, za, zb, b_drawn);
 // Branch-free on purpose: llvmpipe runs a rarely-taken branch holding texture fetches
 // slower than the fetches themselves.
 #include "common_keys.glsl"
@@ -18,43 +24,64 @@
 
 uniform usampler2DArray dense_keys;
 uniform usampler2DArray dense_links;
-uniform sampler2DArray ref_depth;
 uniform ivec2 view_size;
 uniform int ref_view[N_REFS];      // camera index of each reference
 uniform float px_per_unit;         // W / w_zpp
 
-struct DenseLookup {
+struct DenseKeys {
     bool bg;          // the background shows here
+    bool hole;        // a filled hole: B is the link's partner
     ivec3 a;          // (x, y, reference) of sample A
-    ivec3 b;          // ... of sample B
+    ivec3 b_hole;     // ... of B for a hole
+    float t_hole;     // B's weight for a hole
+};
+
+struct DensePartner {
+    ivec3 b;          // (x, y, reference) of sample B
+    bool in_row;      // B is a real neighbour (not clamped at the row's end)
+    float delta;      // this pixel's centre - A's warped centre, in pixels (reached pixels)
+};
+
+struct DenseLookup {
+    bool bg;
+    ivec3 a;
+    ivec3 b;
     float t;          // weight of B
     float z;          // view depth of the mix
 };
 
-float ref_z(ivec3 at) {
-    float d = texelFetch(ref_depth, at, 0).r;
-    return d > 0.0 ? linear_depth(d, near_plane, far_plane) : far_plane;
-}
-
-DenseLookup dense_lookup(int view, ivec2 px) {
-    DenseLookup q;
+DenseKeys dense_keys_at(int view, ivec2 px) {
+    DenseKeys k;
     uint key = texelFetch(dense_keys, ivec3(px, view), 0).r;
     uint link = texelFetch(dense_links, ivec3(px, view), 0).r;
-    q.bg = key_depth(key) == DEPTH_MAX;
-    q.a = ivec3(min(int(key_x(key)), ref_size.x - 1), px.y, key_ref(key));
-    float za = ref_z(q.a);
-    // sub-pixel position of this pixel's centre in reference A's row
-    float shift = (view_offset(view) - view_offset(ref_view[q.a.z])) * (1.0 - zero_parallax / za) * px_per_unit;
-    float delta = (float(px.x) + 0.5 - shift) - (float(q.a.x - ref_guard) + 0.5);
-    bool hole = link != 0u;
+    k.bg = key_depth(key) == DEPTH_MAX;
+    k.a = ivec3(min(int(key_x(key)), ref_size.x - 1), px.y, key_ref(key));
+    k.hole = link != 0u;
     uint key_b = texelFetch(dense_keys, ivec3(px.x + (int(link) >> 16), px.y, view), 0).r;
-    int xb = hole ? int(key_x(key_b)) : q.a.x + (delta >= 0.0 ? 1 : -1);
-    q.b = ivec3(clamp(xb, 0, ref_size.x - 1), px.y, hole ? key_ref(key_b) : q.a.z);
-    float db = texelFetch(ref_depth, q.b, 0).r;
-    bool b_drawn = db > 0.0;
-    float zb = b_drawn ? linear_depth(db, near_plane, far_plane) : far_plane;
-    bool same = b_drawn && !q.bg && abs(za - zb) <= RESAMPLE_SAME_SURFACE * za && xb == q.b.x;
-    q.t = hole ? float(link & 0xFFFFu) / 65535.0 : (same ? min(abs(delta), 1.0) : 0.0);
+    k.b_hole = ivec3(int(key_x(key_b)), px.y, key_ref(key_b));
+    k.t_hole = float(link & 0xFFFFu) / 65535.0;
+    return k;
+}
+
+DensePartner dense_partner(DenseKeys k, int view, ivec2 px, float za) {
+    DensePartner p;
+    // sub-pixel position of this pixel's centre in reference A's row
+    float shift = (view_offset(view) - view_offset(ref_view[k.a.z])) * (1.0 - zero_parallax / za) * px_per_unit;
+    p.delta = (float(px.x) + 0.5 - shift) - (float(k.a.x - ref_guard) + 0.5);
+    int xb = k.hole ? k.b_hole.x : k.a.x + (p.delta >= 0.0 ? 1 : -1);
+    p.b = ivec3(clamp(xb, 0, ref_size.x - 1), px.y, k.hole ? k.b_hole.z : k.a.z);
+    p.in_row = xb == p.b.x;
+    return p;
+}
+
+// za, zb: the view depths of A and B (far_plane where nothing was drawn).
+DenseLookup dense_weights(DenseKeys k, DensePartner p, float za, float zb, bool b_drawn) {
+    DenseLookup q;
+    q.bg = k.bg;
+    q.a = k.a;
+    q.b = p.b;
+    bool same = b_drawn && !k.bg && abs(za - zb) <= RESAMPLE_SAME_SURFACE * za && p.in_row;
+    q.t = k.hole ? k.t_hole : (same ? min(abs(p.delta), 1.0) : 0.0);
     q.z = mix(za, zb, q.t);
     return q;
 }

@@ -1,8 +1,12 @@
-// G-buffer encodings (16 bytes per reference pixel in all):
-//   depth     DEPTH_COMPONENT32F, reversed-Z window depth (0 = nothing drawn)   4 B
-//   normal    RG16F, octahedral world-space unit normal                          4 B
-//   material  RG32UI: x = diffuse.rgb + specular.r (unorm8 each),
-//                     y = specular.gb (unorm8 each) + shininess (float16)      8 B
+// G-buffer encodings (20 bytes per reference pixel in all):
+//   depth       DEPTH_COMPONENT32F, reversed-Z window depth (0 = nothing drawn)       4 B
+//               (the depth test, and what stage 2's warp reads)
+//   attributes  RGBA32UI, everything the deferred shading needs in one texel read:  16 B
+//     x  octahedral world-space unit normal, snorm16 x 2 (steps of 3e-5)
+//     y  the diffuse texture's colour at the sample (1 where untextured), unorm 11:11:10
+//     z  the part's index in the scene's material table (common_materials.glsl:
+//        diffuse, specular and shininess as float32, exactly what ECVIR's uniforms hold)
+//     w  the view depth z as float bits (linear_depth of the window depth), 0 = nothing drawn
 
 #include "common_math.glsl"
 
@@ -23,19 +27,24 @@ vec3 decode_normal(vec2 e) {
     return safe_normalize(n, vec3(0.0, 0.0, 1.0));
 }
 
-uvec2 encode_material(vec3 kd, vec3 ks, float shininess) {
-    uint x = packUnorm4x8(vec4(kd, ks.r));
-    uint gb = packUnorm4x8(vec4(ks.g, ks.b, 0.0, 0.0)) & 0xFFFFu;
-    return uvec2(x, gb | (packHalf2x16(vec2(shininess, 0.0)) << 16));
+uint pack_unorm_11_11_10(vec3 c) {
+    uvec3 q = uvec3(round(clamp(c, 0.0, 1.0) * vec3(2047.0, 2047.0, 1023.0)));
+    return q.x | (q.y << 11) | (q.z << 22);
 }
 
-void decode_material(uvec2 m, out vec3 kd, out vec3 ks, out float shininess) {
-    vec4 a = unpackUnorm4x8(m.x);
-    vec4 b = unpackUnorm4x8(m.y & 0xFFFFu);
-    kd = a.rgb;
-    ks = vec3(a.a, b.r, b.g);
-    shininess = unpackHalf2x16(m.y >> 16).x;
+vec3 unpack_unorm_11_11_10(uint v) {
+    return vec3(float(v & 0x7FFu), float((v >> 11) & 0x7FFu), float(v >> 22)) / vec3(2047.0, 2047.0, 1023.0);
 }
+
+uvec4 encode_attributes(vec3 n, vec3 texture_color, int material, float z) {
+    return uvec4(packSnorm2x16(encode_normal(n)), pack_unorm_11_11_10(texture_color), uint(material),
+                 floatBitsToUint(z));
+}
+
+vec3 attribute_normal(uvec4 a) { return decode_normal(unpackSnorm2x16(a.x)); }
+vec3 attribute_texture_color(uvec4 a) { return unpack_unorm_11_11_10(a.y); }
+int attribute_material(uvec4 a) { return int(a.z); }
+float attribute_z(uvec4 a) { return uintBitsToFloat(a.w); }   // 0: nothing drawn
 
 // Reversed-Z window depth -> view-space distance along the view axis.
 float linear_depth(float d, float near, float far) {

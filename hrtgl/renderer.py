@@ -223,7 +223,7 @@ class Renderer:
         if "gbuffers" not in self._stages:
             raise HrtglError("no HRT frame has been rendered yet")
         cam = self.scene.camera
-        return self._stages["gbuffers"][1].read(cam.near, cam.far)
+        return self._stages["gbuffers"][1].read(cam.near, cam.far, self.geometry.material_records)
 
     def dense_stats(self) -> dict[str, int]:
         """Pixels of the last HRT frame that no reference reached ('holes') and that no

@@ -78,3 +78,22 @@ def test_render_records_the_panel_path(tmp_path):
     assert record["panel_pass"] == "two-pass" and record["panel_path"] == "two-pass"
     assert {"shade", "interleave"} <= set(record["frames"][0]["timings_ms"])
     assert "two-pass panel pass" in done.stdout
+
+
+@pytest.mark.parametrize("scene_name", ["knot.toml", "spheres.toml", "materials.toml"])
+def test_reference_views_match_ecvir(ctx, small_display, scene_name):
+    """Where every view is a reference, HRT's deferred shading of its G-buffers is ECVIR's
+    forward shading up to the G-buffer's precision: at least 60 dB in every view (the
+    snorm16 normal, the exact material table and the float32 depth; the unorm8 material
+    and float16 normal before gave 57 dB on the knot)."""
+    from hrtgl.metrics import psnr_per_view
+    scene = load_scene(SCENES / scene_name)
+    with Renderer(scene, small_display, ctx=ctx, views=5, refs=5) as r:
+        p = psnr_per_view(r.views(0), r.views(0, method="ecvir"))
+        gbuf = r.gbuffers()
+    assert p.min() >= 60.0, p
+    if scene_name == "knot.toml":   # untextured: the material table's values, exactly
+        drawn = gbuf["view_z"] > 0
+        kd = {tuple(np.round(m.diffuse, 6)) for m in (o.material for o in scene.objects)}
+        got = {tuple(v) for v in np.round(gbuf["diffuse"][drawn].reshape(-1, 3), 6)}
+        assert got <= kd

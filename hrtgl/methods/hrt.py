@@ -44,9 +44,10 @@ class HRT(Method):
     def render_panel(self, framebuffer):
         r = self.r
         self.render_dense_panel(framebuffer, self.shading(), "shade_interleave", "shade",
-                                r.view_buffer, self.gbuffers(), self.dense())
+                                r.view_buffer, self.gbuffers(), self.dense(), r.geometry.material_buffer)
 
     def views(self):
         r = self.r
         with r.timer.stage("shade_views"):
-            return self.shading().render_views(r.scene, r.cams, r.view_buffer, self.gbuffers(), self.dense())
+            return self.shading().render_views(r.scene, r.cams, r.view_buffer, self.gbuffers(), self.dense(),
+                                               r.geometry.material_buffer)

@@ -44,6 +44,15 @@ class SceneGeometry:
             self._uv_buffers.append(ctx.buffer(np.asarray(uvs, np.float32).tobytes()) if used else None)
             self._textures.append([_texture(ctx, img) for img in getattr(mesh, "textures", ())] if used else [])
         self.textured = any(b is not None for b in self._uv_buffers)
+        # the scene's material table: each distinct material once, in draw order
+        # (the G-buffer stores an index into it; glsl/common_materials.glsl reads it)
+        self._material_index: dict = {}
+        for obj, parts in zip(scene.objects, self._parts):
+            for mat in [p.material or obj.material for p in parts] or [obj.material]:
+                self._material_index.setdefault(mat, len(self._material_index))
+        self.material_records = np.array(
+            [[*m.diffuse, 0.0, *m.specular, m.shininess] for m in self._material_index], dtype=np.float32)
+        self.material_buffer = ctx.buffer(self.material_records.tobytes())
 
     @property
     def triangles(self) -> int:
@@ -118,10 +127,7 @@ class SceneGeometry:
             if self._parts[i]:
                 self._draw_parts(i, obj, prog, vao, textured_prog, tex_vaos, m, normal, instances)
                 continue
-            mat = obj.material
-            set_uniform(prog, "kd", mat.diffuse)
-            set_uniform(prog, "ks", mat.specular)
-            set_uniform(prog, "shininess", float(mat.shininess))
+            self._set_material(prog, obj.material)
             vao.render(instances=instances)
 
     def _draw_parts(self, i, obj, prog, vao, textured_prog, tex_vaos, m, normal, instances) -> None:
@@ -132,13 +138,20 @@ class SceneGeometry:
                 set_matrix(p, "model", m)
                 set_matrix(p, "normal_matrix", normal)
                 self._textures[i][part.texture].use(UNIT_DIFFUSE_MAP)
-            mat = part.material or obj.material
-            set_uniform(p, "kd", mat.diffuse)
-            set_uniform(p, "ks", mat.specular)
-            set_uniform(p, "shininess", float(mat.shininess))
+            self._set_material(p, part.material or obj.material)
             v.render(instances=instances, first=3 * part.first, vertices=3 * part.count)
 
+    def _set_material(self, prog, mat) -> None:
+        """A material as uniforms (ECVIR's forward pass) and as its table index (G-buffers)."""
+        set_uniform(prog, "kd", mat.diffuse)
+        set_uniform(prog, "ks", mat.specular)
+        set_uniform(prog, "shininess", float(mat.shininess))
+        set_uniform(prog, "material_index", self._material_index[mat])
+
     def release(self):
+        if getattr(self, "material_buffer", None) is not None:
+            self.material_buffer.release()
+            self.material_buffer = None
         for _, vaos in self._vaos.values():
             for vao in vaos:
                 if vao is not None:

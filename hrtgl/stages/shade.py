@@ -21,9 +21,8 @@ import numpy as np
 
 from .. import gl
 from ..errors import HrtglError
-from .common import (UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_DEPTH, UNIT_REF_MATERIAL,
-                     UNIT_REF_NORMAL, VIEW_BUFFER, defines, read_layers, set_camera, set_lights,
-                     set_uniform)
+from .common import (MATERIAL_BUFFER, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_ATTRIBUTES, VIEW_BUFFER,
+                     defines, read_layers, set_camera, set_lights, set_uniform)
 
 EVAL_CHUNK = 64  # views written per layered draw in the evaluation path
 PANEL_PASSES = ("fused", "two-pass")   # and "auto": choose_panel_pass
@@ -148,17 +147,18 @@ class DenseViewPasses:
 
 class DeferredShading(DenseViewPasses):
     """HRT: Blinn-Phong shading of the reference G-buffer samples the dense views point to.
-    Inputs: ``view_buffer`` (per-view eyes), ``gbuffers``, ``dense``."""
+    Inputs: ``view_buffer`` (per-view eyes), ``gbuffers``, ``dense``, ``materials`` (the
+    scene's material table buffer, SceneGeometry.material_buffer)."""
 
     def __init__(self, ctx, programs, layout, refs: int, scene_defs: dict):
         super().__init__(ctx, programs, dict(N_REFS=refs, **scene_defs, **layout.defines()),
                          "shade_interleave.frag", "shade_views.frag")
 
-    def _prepare(self, prog, scene, cams, view_buffer, gbuffers, dense):
+    def _prepare(self, prog, scene, cams, view_buffer, gbuffers, dense, materials):
         gbuffers.bind()
         view_buffer.bind_to_storage_buffer(VIEW_BUFFER)
-        for name, unit in (("ref_depth", UNIT_REF_DEPTH), ("ref_normal", UNIT_REF_NORMAL),
-                           ("ref_material", UNIT_REF_MATERIAL), ("dense_keys", UNIT_DENSE_KEYS),
+        materials.bind_to_storage_buffer(MATERIAL_BUFFER)
+        for name, unit in (("ref_attributes", UNIT_REF_ATTRIBUTES), ("dense_keys", UNIT_DENSE_KEYS),
                            ("dense_links", UNIT_DENSE_LINKS)):
             set_uniform(prog, name, unit)
         set_lights(prog, scene)
