@@ -1,10 +1,10 @@
 #version 430
 // Stage 2a, after both bracketing passes of reproject.comp: find the dense pixels the
 // bracketing pair left without a sample (the nearer reference's key empty, no other
-// bracketing sample in the link image), which are all farwarp.comp serves. Per target row
-// (view v, row y) it records the range of such columns, and per row y the set of views
-// with any, so that farwarp.comp skips every other row. One invocation per dense pixel;
-// the buffer is cleared to 0 before the pass.
+// bracketing sample in the link image), the only ones farwarp.comp serves. Per target row
+// (view v, row y) it records the range of such columns, and lists each row with any once,
+// so that farwarp.comp works on those rows only. One invocation per dense pixel; the
+// buffer is cleared to 0 before the pass.
 layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 
 #include "common_keys.glsl"
@@ -12,9 +12,10 @@ layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 layout(r32ui, binding = KEY_IMAGE) uniform coherent uimage2DArray dense_keys;
 layout(r32ui, binding = LINK_IMAGE) uniform coherent uimage2DArray dense_others;
 layout(std430, binding = FAR_ROWS_BUFFER) buffer FarRows {
-    uint views_of_row[VIEW_H * VIEW_WORDS];   // bit v % 32 of word [y * VIEW_WORDS + v / 32]: row y of view v has some
-    uint first_not[N_VIEWS * VIEW_H];         // [v * VIEW_H + y]: ~(the first such column), 0 = none
-    uint last_plus[N_VIEWS * VIEW_H];         // ... the last such column + 1
+    uint listed;                          // rows in the list
+    uint row_list[N_VIEWS * VIEW_H];      // v * VIEW_H + y of each such row, in no order
+    uint first_not[N_VIEWS * VIEW_H];     // [v * VIEW_H + y]: ~(its first such column), 0 = none
+    uint last_plus[N_VIEWS * VIEW_H];     // ... its last such column + 1
 };
 
 void main() {
@@ -23,6 +24,5 @@ void main() {
     if (imageLoad(dense_keys, g).r != EMPTY_KEY || imageLoad(dense_others, g).r != 0u) return;
     uint row = uint(g.z * VIEW_H + g.y);
     atomicMax(first_not[row], ~uint(g.x));
-    atomicMax(last_plus[row], uint(g.x + 1));
-    atomicOr(views_of_row[g.y * VIEW_WORDS + g.z / 32], 1u << uint(g.z % 32));
+    if (atomicMax(last_plus[row], uint(g.x + 1)) == 0u) row_list[atomicAdd(listed, 1u)] = row;
 }

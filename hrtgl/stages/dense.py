@@ -28,6 +28,8 @@ BYTES_PER_PIXEL = 8
 MIN_SEPARATION = 1e-3  # surfaces this fraction of the depth range apart must never swap
 MAX_DEPTH_BITS = 20    # float32 log() resolves ~1e-7 of the log range: finer bins would be noise
 FAR_ROWS_BUFFER = 7    # emptyrows.comp -> farwarp.comp: the target rows the bracketing pair left pixels empty in
+FARWARP_WG = 64
+MAX_GROUPS = 65535     # GL_MAX_COMPUTE_WORK_GROUP_COUNT, the least a GL 4.3 implementation allows
 
 
 @dataclass(frozen=True)
@@ -120,15 +122,16 @@ class DenseViews:
         self.emptyrows = self.farwarp = self.far_rows = None
         if self.far:
             self.emptyrows = programs.compute("emptyrows.comp", defines(**dict(extra, WG_X=HOLEFILL_WG)))
-            self.farwarp = programs.compute("farwarp.comp", defines(**extra))
-            self.far_rows = ctx.buffer(reserve=4 * (h * math.ceil(self.views / 32) + 2 * self.views * h))
+            self.farwarp = programs.compute("farwarp.comp", defines(**dict(extra, WG_X=FARWARP_WG, WG_Y=1)))
+            self.far_rows = ctx.buffer(reserve=4 * (1 + 3 * self.views * h))
         self.holefill = programs.compute("holefill.comp", defines(**dict(extra, WG_X=HOLEFILL_WG)))
         self.free_space = free_space
         self.depthbounds = self.freespace = self.bounds_buffer = None
-        if free_space:
+        if free_space or self.far:     # the free-space test and farwarp.comp read the depth bounds
             self.depthbounds = programs.compute("depthbounds.comp", defines(**dict(extra, WG_X=HOLEFILL_WG)))
-            self.freespace = programs.compute("freespace.comp", defines(**dict(extra, WG_X=HOLEFILL_WG)))
             self.bounds_buffer = ctx.buffer(reserve=4 * self.refs * h * self.bounds_stride)
+        if free_space:
+            self.freespace = programs.compute("freespace.comp", defines(**dict(extra, WG_X=HOLEFILL_WG)))
         self.keys = ctx.texture_array((w, h, self.views), 1, dtype="u4")
         self.links = ctx.texture_array((w, h, self.views), 1, dtype="u4")
         for tex in (self.keys, self.links):
@@ -171,22 +174,22 @@ class DenseViews:
             if self.reproject_other is not None:
                 self.reproject_other.run(math.ceil(cams.ref_size[0] / gx), math.ceil(h / gy), self.refs)
                 barrier(self.ctx, "image")
+            bounds_done = False
             if self.far:
                 self.far_rows.bind_to_storage_buffer(FAR_ROWS_BUFFER)
                 self.emptyrows.run(math.ceil(w / HOLEFILL_WG), h, self.views)
-                barrier(self.ctx, "storage")
-                self.rank_buffer.bind_to_storage_buffer(RANK_BUFFER)
-                self.farwarp.run(math.ceil(cams.ref_size[0] / gx), math.ceil(h / gy), self.refs)
-                barrier(self.ctx, "image")
+                barrier(self.ctx, "storage", "buffer")   # farwarp.comp, and the count read here
+                listed = int(np.frombuffer(self.far_rows.read(4), np.uint32)[0])
+                if listed:
+                    self._depth_bounds(depth_glo, cams)
+                    bounds_done = True
+                    self.ref_of_rank_buffer.bind_to_storage_buffer(REF_OF_RANK_BUFFER)
+                    self.farwarp.run(self.refs - 1, min(listed, MAX_GROUPS), math.ceil(listed / MAX_GROUPS))
+                    barrier(self.ctx, "image")
         if self.free_space:
             with timer.stage("free_space"):
-                if cams.ref_size[0] > 2 * w + BOUNDS_BLOCK:
-                    raise HrtglError(f"reference width {cams.ref_size[0]} beyond the depth bounds' room "
-                                     f"(2 x {w}); cameras.guard_pixels must cap the guard band")
-                gl.bind_texture_array(UNIT_REF_DEPTH, depth_glo)
-                self.bounds_buffer.bind_to_storage_buffer(BOUNDS_BUFFER)
-                self.depthbounds.run(math.ceil(h * self.refs / HOLEFILL_WG), 1, 1)
-                barrier(self.ctx, "storage")
+                if not bounds_done:
+                    self._depth_bounds(depth_glo, cams)
                 self.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
                 self.links.bind_to_image(LINK_IMAGE, read=True, write=True)
                 self.ref_of_rank_buffer.bind_to_storage_buffer(REF_OF_RANK_BUFFER)
@@ -199,6 +202,17 @@ class DenseViews:
             self.ref_of_rank_buffer.bind_to_storage_buffer(REF_OF_RANK_BUFFER)
             self.holefill.run(math.ceil(h * self.views / HOLEFILL_WG), 1, 1)
             barrier(self.ctx, "texture", "buffer")
+
+    def _depth_bounds(self, depth_glo: int, cams) -> None:
+        """depthbounds.comp: per reference row, the nearest and farthest surface and block minima."""
+        w, h = self.size
+        if cams.ref_size[0] > 2 * w + BOUNDS_BLOCK:
+            raise HrtglError(f"reference width {cams.ref_size[0]} beyond the depth bounds' room "
+                             f"(2 x {w}); cameras.guard_pixels must cap the guard band")
+        gl.bind_texture_array(UNIT_REF_DEPTH, depth_glo)
+        self.bounds_buffer.bind_to_storage_buffer(BOUNDS_BUFFER)
+        self.depthbounds.run(math.ceil(h * self.refs / HOLEFILL_WG), 1, 1)
+        barrier(self.ctx, "storage")
 
     def bind(self) -> None:
         """Bind keys and links for the shading pass."""
@@ -221,13 +235,10 @@ class DenseViews:
     def release(self):
         if self.keys is not None:
             self.programs.put(self.reproject)
-            for prog in (self.reproject_other, self.emptyrows, self.farwarp):
+            for prog in (self.reproject_other, self.emptyrows, self.farwarp, self.depthbounds, self.freespace):
                 if prog is not None:
                     self.programs.put(prog)
             self.programs.put(self.holefill)
-            if self.free_space:
-                self.programs.put(self.depthbounds)
-                self.programs.put(self.freespace)
         for name in ("keys", "links", "rank_buffer", "ref_of_rank_buffer", "stats_buffer", "bounds_buffer", "far_rows"):
             obj = getattr(self, name, None)
             if obj is not None:
