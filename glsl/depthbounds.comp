@@ -1,8 +1,9 @@
 #version 430
 // Stage 2b, first: per reference row, the nearest and the farthest view depth of a
 // surface it sees, and the minimum of every BOUNDS_BLOCK columns, for the free-space test of background
-// samples (common_freespace.glsl). Nothing drawn counts as FREE_INF. One invocation
-// per (row, reference).
+// samples (common_freespace.glsl); and the maximum of every BOUNDS_BLOCK columns (from
+// BOUNDS_MAX_BASE on, the same layout) for farwarp.comp. Nothing drawn counts as FREE_INF.
+// One invocation per (row, reference).
 layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 
 #include "common_gbuffer.glsl"
@@ -20,15 +21,19 @@ void main() {
     float row_min = FREE_INF;
     float row_max = 0.0;      // the farthest surface (0: nothing drawn in the row)
     float block_min = FREE_INF;
+    float block_max = 0.0;
     for (int c = 0; c < ref_size.x; ++c) {
         float d = texelFetch(ref_depth, ivec3(c, y, r), 0).r;
         float z = d <= 0.0 ? FREE_INF : linear_depth(d, near_plane, far_plane);
         block_min = min(block_min, z);
+        block_max = max(block_max, z);
         if (z < FREE_INF) row_max = max(row_max, z);
         if (c % BOUNDS_BLOCK == BOUNDS_BLOCK - 1 || c == ref_size.x - 1) {
             bounds[base + 2 + c / BOUNDS_BLOCK] = block_min;
+            bounds[BOUNDS_MAX_BASE + base + 2 + c / BOUNDS_BLOCK] = block_max;
             row_min = min(row_min, block_min);
             block_min = FREE_INF;
+            block_max = 0.0;
         }
     }
     bounds[base] = row_min;

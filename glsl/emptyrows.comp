@@ -2,7 +2,7 @@
 // Stage 2a, after both bracketing passes of reproject.comp: find the dense pixels the
 // bracketing pair left without a sample (the nearer reference's key empty, no other
 // bracketing sample in the link image), the only ones farwarp.comp serves. Per target row
-// (view v, row y) it records the range of such columns, and lists each row with any once,
+// (view v, row y) it marks them in a bit mask, records their range, and lists each row with any once,
 // so that farwarp.comp works on those rows only. One invocation per dense pixel; the
 // buffer is cleared to 0 before the pass.
 layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
@@ -16,6 +16,7 @@ layout(std430, binding = FAR_ROWS_BUFFER) buffer FarRows {
     uint row_list[N_VIEWS * VIEW_H];      // v * VIEW_H + y of each such row, in no order
     uint first_not[N_VIEWS * VIEW_H];     // [v * VIEW_H + y]: ~(its first such column), 0 = none
     uint last_plus[N_VIEWS * VIEW_H];     // ... its last such column + 1
+    uint marks[N_VIEWS * VIEW_H * MASK_WORDS];   // bit x % 32 of word [(v * VIEW_H + y) * MASK_WORDS + x / 32]: such a pixel
 };
 
 void main() {
@@ -23,6 +24,7 @@ void main() {
     if (g.x >= VIEW_W) return;
     if (imageLoad(dense_keys, g).r != EMPTY_KEY || imageLoad(dense_others, g).r != 0u) return;
     uint row = uint(g.z * VIEW_H + g.y);
+    atomicOr(marks[row * uint(MASK_WORDS) + uint(g.x / 32)], 1u << uint(g.x % 32));
     atomicMax(first_not[row], ~uint(g.x));
     if (atomicMax(last_plus[row], uint(g.x + 1)) == 0u) row_list[atomicAdd(listed, 1u)] = row;
 }

@@ -27,8 +27,8 @@ EMPTY_KEY = 0xFFFFFFFF
 BYTES_PER_PIXEL = 8
 MIN_SEPARATION = 1e-3  # surfaces this fraction of the depth range apart must never swap
 MAX_DEPTH_BITS = 20    # float32 log() resolves ~1e-7 of the log range: finer bins would be noise
-FAR_ROWS_BUFFER = 7    # emptyrows.comp -> farwarp.comp: the target rows the bracketing pair left pixels empty in
-FARWARP_WG = 64
+FAR_ROWS_BUFFER = 7    # emptyrows.comp -> farwarp.comp: the target pixels the bracketing pair left empty
+FARWARP_WG = 16       # a workgroup per listed row: few invocations, each over several blocks
 MAX_GROUPS = 65535     # GL_MAX_COMPUTE_WORK_GROUP_COUNT, the least a GL 4.3 implementation allows
 
 
@@ -108,28 +108,29 @@ class DenseViews:
         extra = dict(N_REFS=self.refs, WARP_REFS=self.warp_refs, N_VIEWS=self.views, VIEW_W=w, VIEW_H=h, FILL_MODE=FILL_MODES[fill],
                      SAME_SURFACE_BINS=same_surface_bins(layout, cam.near, cam.far, SAME_SURFACE),
                      CRACK_SURFACE_BINS=same_surface_bins(layout, cam.near, cam.far, CRACK_SURFACE),
-                     VIEW_WORDS=math.ceil(self.views / 32), FAR_ROWS_BUFFER=FAR_ROWS_BUFFER,
+                     MASK_WORDS=math.ceil(w / 32), FAR_ROWS_BUFFER=FAR_ROWS_BUFFER,
                      WG_X=REPROJECT_WG[0], WG_Y=REPROJECT_WG[1], **layout.defines())
         # references are at most twice the view width (cameras.guard_pixels caps the guard band)
         self.bounds_stride = 2 + math.ceil(2 * w / BOUNDS_BLOCK) + 1   # row min, row max, block mins
-        extra.update(BOUNDS_BLOCK=BOUNDS_BLOCK, BOUNDS_STRIDE=self.bounds_stride)
+        extra.update(BOUNDS_BLOCK=BOUNDS_BLOCK, BOUNDS_STRIDE=self.bounds_stride,
+                     BOUNDS_MAX_BASE=self.refs * h * self.bounds_stride)   # then the block maxima
+        # the farther references, for what the bracketing pair leaves empty
+        self.far = self.warp_refs > 2
         self.reproject = programs.compute("reproject.comp", defines(**dict(extra, WARP_PASS=0)))
         # the other bracketing reference (none with one reference, or warp_refs = 1)
         self.reproject_other = (programs.compute("reproject.comp", defines(**dict(extra, WARP_PASS=1)))
                                 if self.warp_refs >= 2 else None)
-        # the farther references, for what the bracketing pair leaves empty
-        self.far = self.warp_refs > 2
         self.emptyrows = self.farwarp = self.far_rows = None
         if self.far:
             self.emptyrows = programs.compute("emptyrows.comp", defines(**dict(extra, WG_X=HOLEFILL_WG)))
             self.farwarp = programs.compute("farwarp.comp", defines(**dict(extra, WG_X=FARWARP_WG, WG_Y=1)))
-            self.far_rows = ctx.buffer(reserve=4 * (1 + 3 * self.views * h))
+            self.far_rows = ctx.buffer(reserve=4 * (1 + (3 + math.ceil(w / 32)) * self.views * h))
         self.holefill = programs.compute("holefill.comp", defines(**dict(extra, WG_X=HOLEFILL_WG)))
         self.free_space = free_space
         self.depthbounds = self.freespace = self.bounds_buffer = None
         if free_space or self.far:     # the free-space test and farwarp.comp read the depth bounds
             self.depthbounds = programs.compute("depthbounds.comp", defines(**dict(extra, WG_X=HOLEFILL_WG)))
-            self.bounds_buffer = ctx.buffer(reserve=4 * self.refs * h * self.bounds_stride)
+            self.bounds_buffer = ctx.buffer(reserve=2 * 4 * self.refs * h * self.bounds_stride)
         if free_space:
             self.freespace = programs.compute("freespace.comp", defines(**dict(extra, WG_X=HOLEFILL_WG)))
         self.keys = ctx.texture_array((w, h, self.views), 1, dtype="u4")
@@ -184,7 +185,7 @@ class DenseViews:
                     self._depth_bounds(depth_glo, cams)
                     bounds_done = True
                     self.ref_of_rank_buffer.bind_to_storage_buffer(REF_OF_RANK_BUFFER)
-                    self.farwarp.run(self.refs - 1, min(listed, MAX_GROUPS), math.ceil(listed / MAX_GROUPS))
+                    self.farwarp.run(1, min(listed, MAX_GROUPS), math.ceil(listed / MAX_GROUPS))
                     barrier(self.ctx, "image")
         if self.free_space:
             with timer.stage("free_space"):
