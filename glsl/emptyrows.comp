@@ -2,9 +2,9 @@
 // Stage 2a, after both bracketing passes of reproject.comp: find the dense pixels the
 // bracketing pair left without a sample (the nearer reference's key empty, no other
 // bracketing sample in the link image), the only ones farwarp.comp serves. Per target row
-// (view v, row y) it marks them in a bit mask, records their range, and lists each row with any once,
-// so that farwarp.comp works on those rows only. One invocation per dense pixel; the
-// buffer is cleared to 0 before the pass.
+// (view v, row y) it marks them in a bit mask, records their range, and lists each row
+// with any once, so that farwarp.comp works on those rows only. One invocation per dense
+// pixel; the buffer is cleared to 0 before the pass.
 layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 
 #include "common_keys.glsl"

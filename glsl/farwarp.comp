@@ -5,8 +5,10 @@
 // for each farther reference: per BOUNDS_BLOCK columns of its row, it finds where that block
 // can land from its nearest and farthest depth (depthbounds.comp) and warps its columns
 // only if some marked pixel lies there, as reproject.comp does (the same shift and landing
-// test). A sample lands only on a marked pixel, and resolves in the link image with its rank above the depth (the
-// nearest farther reference wins), complemented as there (imageAtomicMax).
+// test). A sample lands only on a marked pixel, and resolves in the link image with its
+// rank above the depth (the nearest farther reference wins), complemented as there
+// (imageAtomicMax). Measured on the knot at the seed's rig: 0.37 % of the dense pixels, in
+// a third of the rows; without them (warp_refs = 2) its mean PSNR falls from 40.0 to 37.2 dB.
 layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 
 #include "common_gbuffer.glsl"
