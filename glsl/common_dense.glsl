@@ -9,6 +9,7 @@
 //   B its neighbour in the reference row on the side of this pixel's centre, weighted
 //   by the sub-pixel distance, when both lie on one surface (1-D resampling along the
 //   row; rows map onto rows exactly, so this is the whole reconstruction).
+// - a traced pixel (--resolve trace, common_trace.glsl): A is its own traced sample, t = 0.
 // EMPTY_KEY (a row nothing reached) decodes as background.
 //
 // In three steps, so that each method reads its reference samples once (HRT: one
@@ -19,6 +20,7 @@
 // Branch-free on purpose: llvmpipe runs a rarely-taken branch holding texture fetches
 // slower than the fetches themselves.
 #include "common_keys.glsl"
+#include "common_trace.glsl"
 #include "common_gbuffer.glsl"
 #include "common_camera.glsl"
 
@@ -31,6 +33,7 @@ uniform float px_per_unit;         // W / w_zpp
 struct DenseKeys {
     bool bg;          // the background shows here
     bool hole;        // a filled hole: B is the link's partner
+    bool traced;      // a traced sample (its link is its slot): B = A
     ivec3 a;          // (x, y, reference) of sample A
     ivec3 b_hole;     // ... of B for a hole
     float t_hole;     // B's weight for a hole
@@ -55,9 +58,10 @@ DenseKeys dense_keys_at(int view, ivec2 px) {
     uint key = texelFetch(dense_keys, ivec3(px, view), 0).r;
     uint link = texelFetch(dense_links, ivec3(px, view), 0).r;
     k.bg = key_depth(key) == DEPTH_MAX;
-    k.a = ivec3(min(int(key_x(key)), ref_size.x - 1), px.y, key_ref(key));
-    k.hole = link != 0u;
-    uint key_b = texelFetch(dense_keys, ivec3(px.x + (int(link) >> 16), px.y, view), 0).r;
+    k.traced = key_traced(key);
+    k.a = k.traced ? traced_sample_at(link, ref_size) : ivec3(min(int(key_x(key)), ref_size.x - 1), px.y, key_ref(key));
+    k.hole = link != 0u && !k.traced;
+    uint key_b = texelFetch(dense_keys, ivec3(px.x + (k.hole ? int(link) >> 16 : 0), px.y, view), 0).r;
     k.b_hole = ivec3(int(key_x(key_b)), px.y, key_ref(key_b));
     k.t_hole = float(link & 0xFFFFu) / 65535.0;
     return k;
@@ -66,11 +70,12 @@ DenseKeys dense_keys_at(int view, ivec2 px) {
 DensePartner dense_partner(DenseKeys k, int view, ivec2 px, float za) {
     DensePartner p;
     // sub-pixel position of this pixel's centre in reference A's row
-    float shift = (view_offset(view) - view_offset(ref_view[k.a.z])) * (1.0 - zero_parallax / za) * px_per_unit;
+    float shift = (view_offset(view) - view_offset(ref_view[min(k.a.z, N_REFS - 1)])) * (1.0 - zero_parallax / za)
+                * px_per_unit;
     p.delta = (float(px.x) + 0.5 - shift) - (float(k.a.x - ref_guard) + 0.5);
     int xb = k.hole ? k.b_hole.x : k.a.x + (p.delta >= 0.0 ? 1 : -1);
-    p.b = ivec3(clamp(xb, 0, ref_size.x - 1), px.y, k.hole ? k.b_hole.z : k.a.z);
-    p.in_row = xb == p.b.x;
+    p.b = k.traced ? k.a : ivec3(clamp(xb, 0, ref_size.x - 1), px.y, k.hole ? k.b_hole.z : k.a.z);
+    p.in_row = xb == p.b.x && !k.traced;
     return p;
 }
 

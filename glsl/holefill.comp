@@ -56,6 +56,11 @@ bool is_crack(uint key, uint b2, uint b1, uint a1, uint a2) {
         && int(key_x(right)) - int(key_x(left)) < dl + dr;
 }
 
+#if RESOLVE_MODE == RESOLVE_TRACE
+// list_for_trace: the pixels this pass would fill go to resolve.comp (which writes them)
+#include "common_trace_list.glsl"
+#endif
+
 uint make_link(int offset, float t) {
     return (uint(offset) << 16) | uint(clamp(round(t * 65535.0), 1.0, 65534.0));
 }
@@ -82,6 +87,9 @@ void fill_run(int y, int v, int start, int end, int left, int right) {
     uint farther = key_depth(kl) >= key_depth(kr) ? kl : kr;
 #endif
     for (int x = start; x < end; ++x) {
+#if RESOLVE_MODE == RESOLVE_TRACE
+        if (list_for_trace(x, y, v)) continue;
+#endif
         uint key;
         uint link = 0u;
         int dl = x - left;

@@ -40,6 +40,7 @@ class Job:
     rig: Rig
     method: str = "hrt"
     fill: str = "linear"
+    resolve: str = "fill"
     quilt: bool = False
 
 
@@ -65,7 +66,8 @@ def _renderer_for(job: Job):
         _cache.pop("job", None)
         if old is not None:
             old.close()
-        _cache["renderer"] = Renderer(job.scene, job.display, job.rig, method=job.method, fill=job.fill)
+        _cache["renderer"] = Renderer(job.scene, job.display, job.rig, method=job.method, fill=job.fill,
+                                      resolve=job.resolve)
         _cache["job"] = job
         _cache["frames"] = 0
     _cache["frames"] += 1
@@ -160,7 +162,7 @@ def job_params(job: Job) -> dict:
                         if o.mesh is not None and Path(o.mesh).is_file()},
         "display": display.name,
         "display_sha256": file_sha256(source) if source is not None and source.is_file() else None,
-        "method": job.method, "fill": job.fill, "quilt": job.quilt,
+        "method": job.method, "fill": job.fill, "resolve": job.resolve, "quilt": job.quilt,
         "rig": {"views": rig.views, "refs": rig.refs, "zero_parallax": rig.zero_parallax,
                 "viewing_angle": rig.viewing_angle, "spacing": rig.spacing, "view_size": list(rig.view_size)},
     }

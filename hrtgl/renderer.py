@@ -29,6 +29,8 @@ from .stages.interleave import PanelMap
 from .stages.shade import check_panel_pass, choose_panel_pass
 
 FILLS = ("linear", "background")
+RESOLVES = ("fill", "trace")
+DEFAULT_RESOLVE = "fill"
 
 
 class Renderer:
@@ -42,14 +44,19 @@ class Renderer:
     dibr) make the panel: 'fused' (shade and interleave in one pass), 'two-pass'
     (shade every view pixel once, then interleave) or 'auto' (the cheaper for the
     rig by the measured cost model, stages/shade.py choose_panel_pass); the panels
-    are identical.
+    are identical. ``resolve``: what becomes of the dense pixels no reference sample
+    stands for (holes, cracks, unproven background): 'fill' (the seed's row fill, Eq. 5,
+    with ``fill``) or 'trace' (each one's own ray traced against the scene's BVH,
+    stages/resolve.py). DIBR always fills (it has no G-buffer to trace into).
     """
 
     def __init__(self, scene: Scene, display: Display, rig: Rig | None = None, *, method: str = "hrt",
                  fill: str = "linear", free_space: bool = False, ctx=None, warp_refs: int | None = None,
-                 panel_pass: str = "auto", **rig_overrides):
+                 panel_pass: str = "auto", resolve: str = DEFAULT_RESOLVE, **rig_overrides):
         self._check_method(method)
         self._check_fill(fill)
+        self._check_resolve(resolve)
+        self.resolve = resolve
         check_panel_pass(panel_pass)
         self.panel_pass = panel_pass
         self.scene = scene
@@ -83,6 +90,11 @@ class Renderer:
     def _check_method(method):
         if method not in REGISTRY:
             raise HrtglError(f"method '{method}': must be one of {', '.join(REGISTRY)}")
+
+    @staticmethod
+    def _check_resolve(resolve):
+        if resolve not in RESOLVES:
+            raise HrtglError(f"resolve '{resolve}': must be one of {', '.join(RESOLVES)}")
 
     @staticmethod
     def _check_fill(fill):
@@ -155,6 +167,12 @@ class Renderer:
             return self.panel_pass
         return choose_panel_pass("auto", method, self.rig.views, self.rig.view_size, self.display.size)
 
+    def set_resolve(self, resolve: str) -> None:
+        """'fill' or 'trace' (see the class docstring)."""
+        self._check_resolve(resolve)
+        self.resolve = resolve
+        self._ready = None
+
     def set_fill(self, fill: str) -> None:
         self._check_fill(fill)
         self.fill = fill
@@ -187,8 +205,8 @@ class Renderer:
 
     # ----------------------------------------------------------------- frames
     def _prepare(self, frame: int, method: str) -> None:
-        """Everything before the final pass, once per (frame, method, rig, fill)."""
-        key = (frame, method, self.rig, self.fill)
+        """Everything before the final pass, once per (frame, method, rig, fill, resolve)."""
+        key = (frame, method, self.rig, self.fill, self.resolve)
         if self._ready == key:
             return
         self.timer.reset()
@@ -225,12 +243,12 @@ class Renderer:
         cam = self.scene.camera
         return self._stages["gbuffers"][1].read(cam.near, cam.far, self.geometry.material_records)
 
-    def dense_stats(self) -> dict[str, int]:
-        """Pixels of the last HRT frame that no reference reached ('holes') and that no
-        fill could reach either ('unfilled'), summed over all views."""
-        if "dense" not in self._stages:
-            raise HrtglError("no HRT frame has been rendered yet")
-        return self._stages["dense"][1].stats()
+    def dense_stats(self, method: str = "hrt") -> dict[str, int]:
+        """The dense stage's counts of the last frame of ``method`` (hrt, dibr): see HRT.dense_stats."""
+        impl = self.method_impl(method)
+        if not impl.reads_dense_views:
+            raise HrtglError(f"method '{method}' has no dense views")
+        return impl.dense_stats()
 
     # ----------------------------------------------------------------- teardown
     def close(self) -> None:

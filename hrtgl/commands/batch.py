@@ -40,11 +40,12 @@ def run(args) -> int:
     frames = parse_frames(args.frames, scene.frames)
     rig = resolve_rig(scene, display, **rig_overrides(args))
     display.check_views(rig.views)
-    job = Job(scene=scene, display=display, rig=rig, method=args.method, fill=args.fill, quilt=args.quilt)
+    job = Job(scene=scene, display=display, rig=rig, method=args.method, fill=args.fill, resolve=args.resolve,
+              quilt=args.quilt)
     out = Path(args.out) if args.out else Path("out") / scene.name
     record = {
         "hrtgl": __version__, "commit": git_commit(), "command": sys.argv,
-        "scene": str(scene.path), "display": display.name, "method": args.method, "fill": args.fill,
+        "scene": str(scene.path), "display": display.name, "method": args.method, "fill": args.fill, "resolve": args.resolve,
         "rig": rig_record(rig),
         "panel_size": list(display.size), "frame_range": [frames.start, frames.stop],
         "client_cpu_count": cpu_count(),

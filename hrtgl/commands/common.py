@@ -53,6 +53,10 @@ def add_scene_args(p, methods=True, scene_optional=False) -> None:
     p.add_argument("--viewing-angle", type=finite_float, metavar="DEG", help="viewing angle in degrees")
     p.add_argument("--fill", choices=("linear", "background"), default="linear",
                    help="hole fill: seed Eq. 5 interpolation, or depth-aware (prefer background)")
+    from ..renderer import DEFAULT_RESOLVE, RESOLVES
+    p.add_argument("--resolve", choices=RESOLVES, default=DEFAULT_RESOLVE,
+                   help=f"HRT's pixels that no reference saw: fill (the row fill, --fill) or trace (each "
+                        f"pixel's own ray traced against the scene's BVH; exact); default {DEFAULT_RESOLVE}")
     p.add_argument("--fit", action="store_true",
                    help="zero-parallax plane at the scene's centre, scene scaled into the display's comfortable "
                         "depth range (at most 1 view pixel between neighbouring views)")

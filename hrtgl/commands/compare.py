@@ -36,8 +36,8 @@ def compare_frame(r: Renderer, frame: int, method: str) -> dict:
         result["gpu_timings_ms"] = r.gpu_timings
     views = r.views(frame, method=method)
     result["nonfinite"] = 0
-    if method in ("hrt", "dibr"):
-        result.update(r.dense_stats())
+    if r.method_impl(method).reads_dense_views:
+        result.update(r.dense_stats(method))
         # HRT: its G-buffers; DIBR (no G-buffers): its shaded references' depth
         refs = r.gbuffers() if method == "hrt" else r.method_impl(method).reference_depths()
         result["nonfinite"] = count_nonfinite(refs)
@@ -57,10 +57,11 @@ def run(args) -> int:
         raise HrtglError(f"{args.json} exists; use --force to overwrite")
     frames = frame_range(args.frames, scene)
     with Renderer(scene, display, fill=args.fill, free_space=args.free_space, panel_pass=args.panel_pass,
+                  resolve=args.resolve,
                   **rig_overrides(args)) as r:
         rig = r.rig
         print(f"{scene.name}: {args.method} vs ecvir, {rig.views} views of {rig.view_size[0]}x{rig.view_size[1]}, "
-              f"{rig.refs} refs {list(rig.ref_views)}, fill {args.fill}, panel {display.width}x{display.height}, "
+              f"{rig.refs} refs {list(rig.ref_views)}, fill {args.fill}, resolve {args.resolve}, panel {display.width}x{display.height}, "
               f"{r.panel_pass_for(args.method)} panel pass")
         print(f"renderer: {r.renderer_string}")
         results = []
@@ -68,6 +69,8 @@ def run(args) -> int:
             res = compare_frame(r, frame, args.method)
             results.append(res)
             holes = f", holes {res['holes']}, unfilled {res['unfilled']}" if "holes" in res else ""
+            if "traced" in res:
+                holes += f", traced {res['traced']}" + (f" (untraced {res['untraced']})" if res["untraced"] else "")
             print(f"frame {frame}: mean PSNR {res['mean_psnr']:.2f} dB, worst {res['worst_psnr']:.2f} dB "
                   f"(view {res['worst_view']}){holes}, non-finite {res['nonfinite']}")
             print("  per view: " + " ".join(f"{v:.1f}" for v in res["psnr"]))
@@ -76,7 +79,7 @@ def run(args) -> int:
                 print(f"  {label} ms: " + ", ".join(f"{k} {v:.1f}" for k, v in res[name].items()))
         if args.json:
             write_json(Path(args.json), {
-                "scene": str(scene.path), "display": display.name, "method": args.method, "fill": args.fill,
+                "scene": str(scene.path), "display": display.name, "method": args.method, "fill": args.fill, "resolve": args.resolve,
                 "free_space": args.free_space, "panel_pass": args.panel_pass,
                 "panel_path": r.panel_pass_for(args.method), "rig": rig_record(rig),
                 "renderer": r.renderer_string, "cpu_count": cpu_count(), "commit": git_commit(),

@@ -57,7 +57,7 @@ def run(args) -> int:
         raise HrtglError(f"--screenshots {shots}: not a folder")
     with Player(scene, display, method=args.method, fill=args.fill, monitor=args.monitor,
                 windowed=args.windowed, frames=args.frames, record=record, screenshots=shots,
-                panel_pass=args.panel_pass, **rig_overrides(args)) as player:
+                panel_pass=args.panel_pass, resolve=args.resolve, **rig_overrides(args)) as player:
         return player.run()
 
 

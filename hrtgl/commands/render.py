@@ -49,7 +49,7 @@ def batch_params(args, scene, display, rig) -> dict:
         "scene": str(Path(scene.path).resolve()), "scene_sha256": file_sha256(scene.path), "mesh_sha256": meshes,
         "display": display.name,
         "display_sha256": file_sha256(source) if source is not None and source.is_file() else None,
-        "method": args.method, "fill": args.fill, "free_space": bool(args.free_space),
+        "method": args.method, "fill": args.fill, "free_space": bool(args.free_space), "resolve": args.resolve,
         "save_views": bool(args.save_views),
         "fit": bool(getattr(args, "fit", False)),
         "rig": {"views": rig.views, "refs": rig.refs, "zero_parallax": rig.zero_parallax,
@@ -137,6 +137,7 @@ def run(args) -> int:
     record = {
         "hrtgl": __version__, "commit": git_commit(), "command": sys.argv,
         "scene": str(scene.path), "display": display.name, "method": args.method, "fill": args.fill,
+        "resolve": args.resolve,
         "free_space": bool(args.free_space), "panel_pass": args.panel_pass,
         "rig": rig_record(rig),
         "panel_size": list(display.size), "renderer": None, "cpu_count": cpu_count(),
@@ -149,7 +150,7 @@ def run(args) -> int:
         print(f"all {len(frames)} frames verified; nothing to render")
         return 0
     with Renderer(scene, display, rig, method=args.method, fill=args.fill, free_space=args.free_space,
-                  panel_pass=args.panel_pass) as r:
+                  panel_pass=args.panel_pass, resolve=args.resolve) as r:
         record["renderer"] = r.renderer_string
         record["panel_path"] = r.panel_pass_for()
         bar = tqdm(todo, desc="render", unit="frame", disable=len(todo) == 1, file=sys.stderr)
@@ -160,6 +161,8 @@ def run(args) -> int:
             try:
                 entry = {"frame": frame, "panel": panel_name, "panel_sha256": write_png(out / panel_name, panel),
                          "timings_ms": timings}
+                if r.method_impl().reads_dense_views:
+                    entry["dense"] = r.dense_stats(args.method)   # holes, unfilled, traced, untraced
                 if args.save_views:
                     entry["quilt"] = quilt_file
                     entry["quilt_sha256"] = write_png(out / quilt_file, make_quilt(r.views(frame)))

@@ -27,8 +27,12 @@ class DIBR(Method):
                        lambda: ForwardViews(r.ctx, r.programs, size, rig.refs, r.scene_defs))
 
     def dense(self) -> DenseViews:
-        # HRT's dense stage itself (same cache entry, same programs): identical warping.
-        return self.r.method_impl("hrt").dense()
+        # HRT's dense stage itself (same cache entry, same programs): identical warping,
+        # always with the row fill (DIBR has no G-buffer to trace into)
+        return self.r.method_impl("hrt").dense("fill")
+
+    def dense_stats(self) -> dict[str, int]:
+        return self.dense().stats()
 
     def shading(self) -> DibrShading:
         r = self.r

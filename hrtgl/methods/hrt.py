@@ -1,10 +1,13 @@
 """HRT, the hybrid rendering technique (Xing et al. 2020): reference G-buffers (stage 1),
-dense views by compute reprojection and hole filling (stage 2), deferred shading and
-interleaving (stages 3+4: fused in one pass, or shade-then-interleave)."""
+dense views by compute reprojection and hole filling (stage 2), with --resolve trace the
+pixels no reference saw traced exactly (stage 2c), deferred shading and interleaving
+(stages 3+4: fused in one pass, or shade-then-interleave)."""
 from __future__ import annotations
 
+from ..errors import HrtglError
 from ..stages.dense import DenseViews
 from ..stages.gbuffer import GBuffers
+from ..stages.resolve import TraceList, TraceResolve, trace_layers
 from ..stages.shade import DeferredShading
 from . import Method, register
 
@@ -14,19 +17,43 @@ class HRT(Method):
     name = "hrt"
     reads_dense_views = True
 
+    def trace_layers(self) -> int:
+        """Attribute layers past the references for traced samples (0 without tracing)."""
+        r = self.r
+        return trace_layers(r.rig.views, r.rig.view_size, r.cams.ref_size) if r.resolve == "trace" else 0
+
     def gbuffers(self) -> GBuffers:
         r = self.r
         rig = r.rig
         size = r.cams.ref_size
-        return r.stage("gbuffers", (rig.refs, size),
-                       lambda: GBuffers(r.ctx, r.programs, size, rig.refs))
+        extra = self.trace_layers()
+        return r.stage("gbuffers", (rig.refs, size, extra),
+                       lambda: GBuffers(r.ctx, r.programs, size, rig.refs, extra_layers=extra))
 
-    def dense(self) -> DenseViews:
+    def _dense_name(self, resolve: str) -> str:
+        return "dense" if resolve == "fill" else f"dense_{resolve}"
+
+    def dense(self, resolve: str | None = None) -> DenseViews:
+        """The dense stage for ``resolve`` (default: the renderer's); DIBR shares the fill one."""
         r = self.r
         rig = r.rig
-        return r.stage("dense", (rig.views, rig.refs, rig.view_size, r.layout, r.fill, r.warp_refs, r.free_space),
-                       lambda: DenseViews(r.ctx, r.programs, r.cams, r.layout, r.fill, r.warp_refs,
-                                          free_space=r.free_space))
+        resolve = resolve or r.resolve
+        capacity = r.cams.ref_size[0] * r.cams.ref_size[1] * self.trace_layers() if resolve == "trace" else None
+        key = (rig.views, rig.refs, rig.view_size, r.layout, r.fill, r.warp_refs, r.free_space, capacity)
+
+        def build():
+            trace_list = TraceList(r.ctx, capacity) if capacity else None
+            return DenseViews(r.ctx, r.programs, r.cams, r.layout, r.fill, r.warp_refs, free_space=r.free_space,
+                              trace_list=trace_list)
+        return r.stage(self._dense_name(resolve), key, build)
+
+    def resolver(self) -> TraceResolve:
+        r = self.r
+        bvh = r.method_impl("brt").scene_bvh()   # the scene's BVHs, built once, shared with BRT
+        dense = self.dense("trace")
+        return r.stage("resolve", (r.rig.refs, r.rig.ref_views, r.rig.view_size, r.layout, id(dense)),
+                       lambda: TraceResolve(r.ctx, r.programs, bvh, r.geometry, r.layout, r.cams,
+                                            dense.trace_list))
 
     def shading(self) -> DeferredShading:
         r = self.r
@@ -39,7 +66,29 @@ class HRT(Method):
         gbuf = self.gbuffers()
         with r.timer.stage("gbuffer"):
             gbuf.render(r.geometry, r.ref_buffer, frame)
-        self.dense().run(gbuf.target.depth_glo, r.cams, r.timer)
+        dense = self.dense()
+        if dense.trace_list is not None:
+            dense.trace_list.reset()
+        dense.run(gbuf.target.depth_glo, r.cams, r.timer)
+        if r.resolve == "trace":
+            resolver = self.resolver()
+            with r.timer.stage("edges"):
+                resolver.list_edges(gbuf, dense, r.cams)
+            with r.timer.stage("trace"):
+                resolver.run(gbuf, dense, r.cams, frame)
+
+    def dense_stats(self) -> dict[str, int]:
+        """Pixels of the last frame no reference reached ('holes'), none could fill
+        ('unfilled'), and with --resolve trace the pixels traced ('traced') and those past
+        the trace list's capacity that were filled instead ('untraced'); over all views."""
+        r = self.r
+        name = self._dense_name(r.resolve)
+        if name not in r._stages:
+            raise HrtglError("no HRT frame has been rendered yet")
+        stats = self.dense().stats()
+        if r.resolve == "trace":
+            stats.update(self.resolver().stats())
+        return stats
 
     def render_panel(self, framebuffer):
         r = self.r

@@ -24,9 +24,12 @@ ROW_PHASE_BUFFER = 4
 STATS_BUFFER = 5
 BOUNDS_BUFFER = 6
 MATERIAL_BUFFER = 7
+TRACE_LIST_BUFFER = 15   # (8..14: stages/trace.py's BVH and BRT buffers)
+SLOT_MATERIAL_BUFFER = 16
 # image units
 KEY_IMAGE = 0
 LINK_IMAGE = 1
+ATTRIBUTE_IMAGE = 3      # (2: stages/trace.py's BRT image)
 # texture units
 UNIT_REF_DEPTH = 0
 UNIT_REF_ATTRIBUTES = 1
@@ -41,6 +44,8 @@ HOLEFILL_WG = 64
 BOUNDS_BLOCK = 16  # reference columns per block minimum of the free-space test
 FREE_INF = 3.0e38  # the view depth the free-space test gives "nothing drawn"
 FILL_MODES = {"linear": 0, "background": 1}
+RESOLVES = {"fill": 0, "trace": 1}   # what becomes of dense pixels no reference sample stands for
+RESOLVE_WG = 64
 SAME_SURFACE = 0.02  # relative depth difference under which two hole neighbours are one surface
 CRACK_SURFACE = 0.1  # ... under which the two sides of a crack are one (possibly slanted) surface
 RESAMPLE_SAME_SURFACE = 0.05  # ... under which two adjacent reference pixels are resampled together
@@ -51,6 +56,7 @@ BARRIERS = {
     "buffer": moderngl.BUFFER_UPDATE_BARRIER_BIT,
     "storage": moderngl.SHADER_STORAGE_BARRIER_BIT,
     "framebuffer": moderngl.FRAMEBUFFER_BARRIER_BIT,
+    "command": moderngl.COMMAND_BARRIER_BIT,
 }
 
 
@@ -59,7 +65,9 @@ def defines(**extra) -> dict:
     d = {
         "VIEW_BUFFER": VIEW_BUFFER, "RANK_BUFFER": RANK_BUFFER, "REF_OF_RANK_BUFFER": REF_OF_RANK_BUFFER,
         "COL_PHASE_BUFFER": COL_PHASE_BUFFER, "ROW_PHASE_BUFFER": ROW_PHASE_BUFFER,
-        "STATS_BUFFER": STATS_BUFFER, "BOUNDS_BUFFER": BOUNDS_BUFFER, "MATERIAL_BUFFER": MATERIAL_BUFFER, "KEY_IMAGE": KEY_IMAGE, "LINK_IMAGE": LINK_IMAGE,
+        "STATS_BUFFER": STATS_BUFFER, "BOUNDS_BUFFER": BOUNDS_BUFFER, "MATERIAL_BUFFER": MATERIAL_BUFFER,
+        "TRACE_LIST_BUFFER": TRACE_LIST_BUFFER, "SLOT_MATERIAL_BUFFER": SLOT_MATERIAL_BUFFER,
+        "ATTRIBUTE_IMAGE": ATTRIBUTE_IMAGE, "RESOLVE_FILL": RESOLVES["fill"], "RESOLVE_TRACE": RESOLVES["trace"], "KEY_IMAGE": KEY_IMAGE, "LINK_IMAGE": LINK_IMAGE,
         "PHASE_EPS": float(PHASE_EPS), "FREE_INF": FREE_INF,
         "FILL_LINEAR": FILL_MODES["linear"], "FILL_BACKGROUND": FILL_MODES["background"],
         "SAME_SURFACE": float(SAME_SURFACE), "RESAMPLE_SAME_SURFACE": float(RESAMPLE_SAME_SURFACE),

@@ -19,7 +19,7 @@ import numpy as np
 from .. import gl
 from ..cameras import warp_spans
 from ..errors import HrtglError
-from .common import (BOUNDS_BLOCK, BOUNDS_BUFFER, CRACK_SURFACE, FILL_MODES, HOLEFILL_WG, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, RANK_BUFFER, REF_OF_RANK_BUFFER, REPROJECT_WG,
+from .common import (RESOLVES, BOUNDS_BLOCK, BOUNDS_BUFFER, CRACK_SURFACE, FILL_MODES, HOLEFILL_WG, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, RANK_BUFFER, REF_OF_RANK_BUFFER, REPROJECT_WG,
                      STATS_BUFFER, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_DEPTH, barrier, defines,
                      set_camera, set_uniform)
 
@@ -89,12 +89,14 @@ def same_surface_bins(layout: KeyLayout, near: float, far: float, rel: float) ->
 
 class DenseViews:
     def __init__(self, ctx, programs, cams, layout: KeyLayout, fill: str, warp_refs: int | None = None,
-                 free_space: bool = False):
+                 free_space: bool = False, trace_list=None):
         """``warp_refs``: how many references, bracketing first (cameras.reference_ranks),
         may serve a dense view: 1 the nearer bracketing one only, 2 the bracketing pair, more
         also the farther ones, for the pixels the pair leaves without a sample; default all
         of them. ``free_space``: run the free-space test of background samples
-        (depthbounds.comp, freespace.comp) before the hole fill."""
+        (depthbounds.comp, freespace.comp) before the hole fill. ``trace_list``: a
+        stages.resolve.TraceList: the hole fill lists the pixels it would fill there, for
+        --resolve trace (up to its capacity; the rest it fills)."""
         self.ctx = ctx
         self.programs = programs
         rig = cams.rig
@@ -125,7 +127,10 @@ class DenseViews:
             self.emptyrows = programs.compute("emptyrows.comp", defines(**dict(extra, WG_X=HOLEFILL_WG)))
             self.farwarp = programs.compute("farwarp.comp", defines(**dict(extra, WG_X=FARWARP_WG, WG_Y=1)))
             self.far_rows = ctx.buffer(reserve=4 * (1 + (3 + math.ceil(w / 32)) * self.views * h))
-        self.holefill = programs.compute("holefill.comp", defines(**dict(extra, WG_X=HOLEFILL_WG)))
+        self.trace_list = trace_list
+        trace = (dict(RESOLVE_MODE=RESOLVES["trace"], **trace_list.defines()) if trace_list is not None
+                 else dict(RESOLVE_MODE=RESOLVES["fill"]))
+        self.holefill = programs.compute("holefill.comp", defines(**dict(extra, WG_X=HOLEFILL_WG, **trace)))
         self.free_space = free_space
         self.depthbounds = self.freespace = self.bounds_buffer = None
         if free_space or self.far:     # the free-space test and farwarp.comp read the depth bounds
@@ -201,6 +206,8 @@ class DenseViews:
             self.links.bind_to_image(LINK_IMAGE, read=True, write=True)
             self.stats_buffer.bind_to_storage_buffer(STATS_BUFFER)
             self.ref_of_rank_buffer.bind_to_storage_buffer(REF_OF_RANK_BUFFER)
+            if self.trace_list is not None:
+                self.trace_list.bind()
             self.holefill.run(math.ceil(h * self.views / HOLEFILL_WG), 1, 1)
             barrier(self.ctx, "texture", "buffer")
 
@@ -240,7 +247,8 @@ class DenseViews:
                 if prog is not None:
                     self.programs.put(prog)
             self.programs.put(self.holefill)
-        for name in ("keys", "links", "rank_buffer", "ref_of_rank_buffer", "stats_buffer", "bounds_buffer", "far_rows"):
+        for name in ("keys", "links", "rank_buffer", "ref_of_rank_buffer", "stats_buffer", "bounds_buffer", "far_rows",
+                     "trace_list"):
             obj = getattr(self, name, None)
             if obj is not None:
                 obj.release()

@@ -5,7 +5,9 @@ depth test and the warp) and one RGBA32UI attribute texel (16 B: snorm16
 octahedral normal, unorm 11:11:10 diffuse texture colour, material index,
 float32 view depth), so the deferred pass reads a sample in one texel fetch.
 Diffuse, specular and shininess come exactly from the scene's material table
-(SceneGeometry.material_records). See glsl/common_gbuffer.glsl.
+(SceneGeometry.material_records). See glsl/common_gbuffer.glsl. With
+``--resolve trace`` the attribute array has layers past the references for the
+samples it traces (stages/resolve.py).
 """
 from __future__ import annotations
 
@@ -18,7 +20,8 @@ BYTES_PER_PIXEL = 4 + 16
 
 
 class GBuffers:
-    def __init__(self, ctx, programs, size: tuple[int, int], refs: int):
+    def __init__(self, ctx, programs, size: tuple[int, int], refs: int, extra_layers: int = 0):
+        """``extra_layers``: attribute layers past the references, for traced samples."""
         self.ctx = ctx
         self.programs = programs
         self.size = size
@@ -26,7 +29,8 @@ class GBuffers:
         self.prog = programs.get(defines(), vertex_shader="geometry.vert", fragment_shader="gbuffer.frag")
         self.prog_textured = None   # HAS_DIFFUSE_TEXTURE variant, made for scenes with textured parts
         w, h = size
-        self.attributes = ctx.texture_array((w, h, refs), 4, dtype="u4")
+        # layers past the references: --resolve trace's traced samples (stages/resolve.py)
+        self.attributes = ctx.texture_array((w, h, refs + extra_layers), 4, dtype="u4")
         self.attributes.filter = (0x2600, 0x2600)
         self.target = gl.LayeredTarget(ctx, size, refs, [self.attributes])
 
@@ -63,7 +67,7 @@ class GBuffers:
         raw = gl.read_depth_array(self.target.depth_glo, self.size, self.refs)[:, ::-1]
         with np.errstate(divide="ignore"):
             z = np.where(raw > 0, near * far / (raw.astype(np.float64) * (far - near) + near), np.inf)
-        att = read_layers(self.attributes, np.uint32, 4)
+        att = read_layers(self.attributes, np.uint32, 4)[:self.refs]
         return {"depth_raw": raw, "z": z, **decode_attributes(att, materials)}
 
     def release(self):

@@ -44,14 +44,22 @@ class SceneGeometry:
             self._uv_buffers.append(ctx.buffer(np.asarray(uvs, np.float32).tobytes()) if used else None)
             self._textures.append([_texture(ctx, img) for img in getattr(mesh, "textures", ())] if used else [])
         self.textured = any(b is not None for b in self._uv_buffers)
-        # the scene's material table: each distinct material once, in draw order
-        # (the G-buffer stores an index into it; glsl/common_materials.glsl reads it)
+        # the scene's material table: each distinct (material, texture) once, in draw order
+        # (the G-buffer stores an index into it; glsl/common_materials.glsl reads it). A
+        # textured entry also holds its texture's mean colour (traced samples that no
+        # reference sees take it: the BVH has no texture coordinates; stages/resolve.py).
         self._material_index: dict = {}
-        for obj, parts in zip(scene.objects, self._parts):
-            for mat in [p.material or obj.material for p in parts] or [obj.material]:
-                self._material_index.setdefault(mat, len(self._material_index))
+        means = []
+        for i, (obj, parts) in enumerate(zip(scene.objects, self._parts)):
+            for key in [self._material_key(i, obj, p) for p in parts] or [(obj.material, None)]:
+                if key not in self._material_index:
+                    self._material_index[key] = len(self._material_index)
+                    tex = key[1]
+                    image = self.meshes[tex[0]].textures[tex[1]] if tex is not None else None
+                    means.append(image[..., :3].reshape(-1, 3).mean(0) / 255.0 if image is not None else (1, 1, 1))
         self.material_records = np.array(
-            [[*m.diffuse, 0.0, *m.specular, m.shininess] for m in self._material_index], dtype=np.float32)
+            [[*m.diffuse, 0.0, *m.specular, m.shininess, *mean, 0.0]
+             for (m, _), mean in zip(self._material_index, means)], dtype=np.float32)
         self.material_buffer = ctx.buffer(self.material_records.tobytes())
 
     @property
@@ -127,7 +135,7 @@ class SceneGeometry:
             if self._parts[i]:
                 self._draw_parts(i, obj, prog, vao, textured_prog, tex_vaos, m, normal, instances)
                 continue
-            self._set_material(prog, obj.material)
+            self._set_material(prog, obj.material, self._material_index[(obj.material, None)])
             vao.render(instances=instances)
 
     def _draw_parts(self, i, obj, prog, vao, textured_prog, tex_vaos, m, normal, instances) -> None:
@@ -138,15 +146,37 @@ class SceneGeometry:
                 set_matrix(p, "model", m)
                 set_matrix(p, "normal_matrix", normal)
                 self._textures[i][part.texture].use(UNIT_DIFFUSE_MAP)
-            self._set_material(p, part.material or obj.material)
+            self._set_material(p, part.material or obj.material, self._material_index[self._material_key(i, obj, part)])
             v.render(instances=instances, first=3 * part.first, vertices=3 * part.count)
 
-    def _set_material(self, prog, mat) -> None:
+    def _material_key(self, i: int, obj, part) -> tuple:
+        textured = part.texture is not None and self._uv_buffers[i] is not None
+        return (part.material or obj.material, (i, part.texture) if textured else None)
+
+    def triangle_materials(self, objects: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+        """Material-table index of triangle ``triangles[k]`` of object ``objects[k]`` (int32),
+        as the G-buffer pass would write it (a part's material, else the object's)."""
+        objects = np.asarray(objects)
+        triangles = np.asarray(triangles)
+        out = np.empty(len(objects), dtype=np.int32)
+        for i, obj in enumerate(self.scene.objects):
+            sel = objects == i
+            if not sel.any():
+                continue
+            parts = self._parts[i]
+            first = self._material_key(i, obj, parts[0]) if parts else (obj.material, None)
+            out[sel] = self._material_index[first]   # (the parts cover every triangle)
+            for part in parts:
+                in_part = sel & (triangles >= part.first) & (triangles < part.first + part.count)
+                out[in_part] = self._material_index[self._material_key(i, obj, part)]
+        return out
+
+    def _set_material(self, prog, mat, index: int) -> None:
         """A material as uniforms (ECVIR's forward pass) and as its table index (G-buffers)."""
         set_uniform(prog, "kd", mat.diffuse)
         set_uniform(prog, "ks", mat.specular)
         set_uniform(prog, "shininess", float(mat.shininess))
-        set_uniform(prog, "material_index", self._material_index[mat])
+        set_uniform(prog, "material_index", index)
 
     def release(self):
         if getattr(self, "material_buffer", None) is not None:

@@ -1,0 +1,65 @@
+#version 430
+// Stage 2b', --resolve trace: silhouettes. A reached dense pixel shows reference sample A
+// mixed with A's neighbour B in the reference row on the side of the pixel's centre
+// (common_dense.glsl). Where A and B are not one surface (a depth step, or one of them
+// is background) the pixel's centre lies between two surfaces in the reference's
+// sampling, so which one it shows depends on where the edge runs inside the reference
+// pixel: a forward warp can be a pixel off there, the silhouette error of every view
+// synthesis. Such a pixel is listed for resolve.comp to trace. So is a pixel next to a
+// silhouette in the target row: background beside a surface or a listed hole (a thin
+// object whose warped samples leave a gap at its edge gets background there, which the
+// reference-side test cannot see: the background sample came from far off in the row).
+// Rows map onto rows (horizontal parallax), so only steps along the row matter. One
+// invocation per pixel; it reads the keys as the hole fill left them (listing writes
+// nothing into the dense views).
+layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
+
+#include "common_camera.glsl"
+#include "common_gbuffer.glsl"
+#include "common_keys.glsl"
+
+layout(r32ui, binding = KEY_IMAGE) uniform coherent uimage2DArray dense_keys;
+layout(r32ui, binding = LINK_IMAGE) uniform coherent uimage2DArray dense_links;
+#include "common_trace_list.glsl"
+
+uniform sampler2DArray ref_depth;
+uniform int ref_view[N_REFS];      // camera index of each reference
+uniform float px_per_unit;         // W / w_zpp
+
+float ref_z(ivec3 at, out bool drawn) {
+    float d = texelFetch(ref_depth, at, 0).r;
+    drawn = d > 0.0;
+    return drawn ? linear_depth(d, near_plane, far_plane) : far_plane;
+}
+
+void main() {
+    ivec3 g = ivec3(gl_GlobalInvocationID);
+    if (g.x >= VIEW_W) return;
+    uint key = imageLoad(dense_keys, g).r;
+    uint link = imageLoad(dense_links, g).r;
+    // holes (filled with a link, or listed already: EMPTY_KEY) are not ours
+    if (link != 0u || key == EMPTY_KEY || key_x(key) == X_MASK) return;
+    bool bg = key_depth(key) == DEPTH_MAX;
+    uint left = g.x > 0 ? imageLoad(dense_keys, g - ivec3(1, 0, 0)).r : key;
+    uint right = g.x + 1 < VIEW_W ? imageLoad(dense_keys, g + ivec3(1, 0, 0)).r : key;
+    // EMPTY_KEY (a listed hole) counts as a surface; UNPROVEN_KEY as background
+    bool left_bg = key_depth(left) == DEPTH_MAX && left != EMPTY_KEY;
+    bool right_bg = key_depth(right) == DEPTH_MAX && right != EMPTY_KEY;
+    if (bg != left_bg || bg != right_bg) {
+        list_for_trace(g.x, g.y, g.z);
+        return;
+    }
+    int ref = key_ref(key);
+    ivec3 a = ivec3(min(int(key_x(key)), ref_size.x - 1), g.y, ref);
+    bool a_drawn, b_drawn;
+    float za = ref_z(a, a_drawn);
+    // where this pixel's centre lies in A's row (nothing drawn moves as if infinitely far)
+    float factor = a_drawn ? (1.0 - zero_parallax / za) * px_per_unit : px_per_unit;
+    float shift = (view_offset(g.z) - view_offset(ref_view[ref])) * factor;
+    float delta = (float(g.x) + 0.5 - shift) - (float(a.x - ref_guard) + 0.5);
+    int xb = a.x + (delta >= 0.0 ? 1 : -1);
+    if (xb < 0 || xb >= ref_size.x) return;
+    float zb = ref_z(ivec3(xb, g.y, ref), b_drawn);
+    bool edge = a_drawn != b_drawn || (a_drawn && abs(za - zb) > RESAMPLE_SAME_SURFACE * za);
+    if (edge) list_for_trace(g.x, g.y, g.z);
+}

@@ -1,0 +1,73 @@
+#version 430
+// Stage 2c, --resolve trace: the dense pixels that no reference sample can stand for
+// (holes, cracks and, with the free-space test, unproven background: holefill.comp lists
+// them instead of filling them along the row) get a real G-buffer sample: the target
+// view's own ray through the pixel centre, traced against the scene's BVHs
+// (common_bvh.glsl), as a rasterizer of that view would see it. One invocation per listed
+// pixel, dispatched indirectly with holefill's count, so the cost follows their number.
+// The sample goes into the attribute array's layers past the references, at the pixel's
+// list slot (which its link holds), so shading reads it like any other sample. The BVH
+// has no texture coordinates: a textured surface takes its texture colour from the
+// nearest reference that sees the hit point (same depth within RESAMPLE_SAME_SURFACE),
+// else the texture's mean colour.
+layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
+
+#include "common_camera.glsl"
+#include "common_gbuffer.glsl"
+#include "common_keys.glsl"
+#include "common_trace.glsl"
+#include "common_bvh.glsl"
+#include "common_materials.glsl"
+
+layout(r32ui, binding = KEY_IMAGE) uniform coherent uimage2DArray dense_keys;
+layout(r32ui, binding = LINK_IMAGE) uniform coherent uimage2DArray dense_links;
+layout(rgba32ui, binding = ATTRIBUTE_IMAGE) uniform writeonly uimage2DArray traced_attributes;
+uniform usampler2DArray ref_attributes;   // the same array: the references' layers are read
+uniform int ref_view[N_REFS];              // camera index of each reference
+uniform float px_per_unit;                 // W / w_zpp
+// dispatch: x = workgroups of this pass, y = z = 1, w = pixels listed (may pass the capacity)
+layout(std430, binding = TRACE_LIST_BUFFER) readonly buffer TraceList { uvec4 dispatch; uvec2 entries[]; };
+layout(std430, binding = SLOT_MATERIAL_BUFFER) readonly buffer SlotMaterials { int slot_material[]; };
+uniform ivec2 view_size;
+
+// The texture colour the nearest reference that sees the point at view depth z of pixel
+// px (view n) holds for it; ``fallback`` where none does.
+vec3 texture_color_from_references(int n, ivec2 px, float z, vec3 fallback) {
+    vec3 color = fallback;
+    int best = 1 << 30;
+    for (int r = 0; r < N_REFS; ++r) {
+        float shift = (view_offset(n) - view_offset(ref_view[r])) * (1.0 - zero_parallax / z) * px_per_unit;
+        int x = int(floor(float(px.x) + 0.5 - shift)) + ref_guard;
+        if (x < 0 || x >= ref_size.x) continue;
+        uvec4 s = texelFetch(ref_attributes, ivec3(x, px.y, r), 0);
+        float zr = attribute_z(s);
+        int dist = abs(ref_view[r] - n);
+        if (zr > 0.0 && abs(zr - z) <= RESAMPLE_SAME_SURFACE * z && dist < best) {
+            best = dist;
+            color = attribute_texture_color(s);
+        }
+    }
+    return color;
+}
+
+void main() {
+    int i = int(gl_GlobalInvocationID.x);
+    if (i >= min(int(dispatch.w), TRACE_CAPACITY)) return;
+    uvec2 e = entries[i];
+    int view = int(e.x);
+    ivec2 px = ivec2(int(e.y & 0xFFFFu), int(e.y >> 16));
+    vec3 eye = view_eye(view);
+    // direction to the pixel centre's point at view depth 1: t is the view depth
+    vec3 d = view_point(vec3(0.0), view, vec2(px) + 0.5, vec2(view_size), 1.0);
+    Hit hit = trace(eye, d);
+    uint key = UNPROVEN_KEY;   // nothing hit: the background (decodes as such)
+    if (hit.tri >= 0) {
+        int material = slot_material[hit.tri];
+        vec3 tex = texture_color_from_references(view, px, hit.t, materials[material].texture_mean.rgb);
+        imageStore(traced_attributes, traced_sample_at(uint(i), ref_size),
+                   encode_attributes(hit_normal(hit), tex, material, hit.t));
+        key = make_key(depth_bin(hit.t, near_plane, far_plane), 0u, X_MASK);
+    }
+    imageStore(dense_keys, ivec3(px, view), uvec4(key));
+    imageStore(dense_links, ivec3(px, view), uvec4(uint(i)));   // the traced sample's slot
+}

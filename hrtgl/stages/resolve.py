@@ -1,0 +1,126 @@
+"""Stage 2c, ``--resolve trace``: exact samples for the dense pixels no reference saw.
+
+The hole fill (glsl/holefill.comp, built with RESOLVE_MODE = RESOLVE_TRACE) lists the
+pixels it would otherwise fill along the row (holes, cracks, unproven background) in
+a storage buffer, with an atomic counter that also counts the workgroups of this
+pass; glsl/resolve.comp then traces each listed pixel's own camera ray against the
+scene's BVHs (stages/trace.py SceneBVH, shared with BRT) in an indirect dispatch, so
+the cost follows their number, and writes a G-buffer sample into the extra layer of
+the reference attribute array that the pixel's link points to. Shading reads it like
+any reference sample (glsl/common_dense.glsl, common_trace.glsl).
+
+Before it, glsl/edges.comp lists the reached pixels that lie on a silhouette in their
+reference's sampling (their two resampled samples are not one surface), where a
+forward warp can be a pixel off.
+
+At most ``capacity`` pixels a frame are traced (trace_layers() attribute layers, each
+the size of a reference); past it holes fall back to the row fill and edges keep their
+warped sample, and stats() says how many.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import gl
+from .common import (ATTRIBUTE_IMAGE, MATERIAL_BUFFER, KEY_IMAGE, LINK_IMAGE, RESOLVE_WG, SLOT_MATERIAL_BUFFER, TRACE_LIST_BUFFER,
+                     UNIT_REF_ATTRIBUTES, UNIT_REF_DEPTH, barrier, defines, set_camera, set_uniform)
+
+LIST_HEADER = 16   # uvec4: workgroups x, y, z of resolve.comp, pixels listed
+TRACE_SHARE = 0.05  # room for tracing this share of all dense pixels
+EDGES_WG = 64
+
+
+def trace_layers(views: int, view_size, ref_size) -> int:
+    """Attribute layers (each of the reference size) for TRACE_SHARE of the N x W x H pixels."""
+    pixels = views * view_size[0] * view_size[1]
+    return max(1, math.ceil(TRACE_SHARE * pixels / (ref_size[0] * ref_size[1])))
+
+
+class TraceList:
+    """The list of pixels to trace (owned by the dense stage, filled by its hole fill)."""
+
+    def __init__(self, ctx, capacity: int):
+        self.capacity = int(capacity)
+        self.buffer = ctx.buffer(reserve=LIST_HEADER + 8 * self.capacity)
+
+    def defines(self) -> dict:
+        return {"TRACE_CAPACITY": self.capacity, "RESOLVE_WG": RESOLVE_WG}
+
+    def reset(self) -> None:
+        self.buffer.write(np.array([0, 1, 1, 0], np.uint32).tobytes(), offset=0)
+
+    def bind(self) -> None:
+        self.buffer.bind_to_storage_buffer(TRACE_LIST_BUFFER)
+
+    def listed(self) -> int:
+        return int(np.frombuffer(self.buffer.read(size=LIST_HEADER), np.uint32)[3])
+
+    def release(self) -> None:
+        if self.buffer is not None:
+            self.buffer.release()
+            self.buffer = None
+
+
+class TraceResolve:
+    """The trace pass: the listed pixels' rays -> G-buffer samples (resolve.comp)."""
+
+    def __init__(self, ctx, programs, bvh, geometry, layout, cams, trace_list: TraceList):
+        self.ctx = ctx
+        self.programs = programs
+        self.bvh = bvh
+        self.trace_list = trace_list
+        refs = cams.rig.refs
+        w, h = cams.rig.view_size
+        self.prog = programs.compute("resolve.comp", defines(N_REFS=refs, WG_X=RESOLVE_WG, **bvh.defines(),
+                                                             **layout.defines(), **trace_list.defines()))
+        self.edges = programs.compute("edges.comp", defines(N_REFS=refs, WG_X=EDGES_WG, VIEW_W=w,
+                                                            **layout.defines(), **trace_list.defines()))
+        for prog in (self.prog, self.edges):
+            set_uniform(prog, "ref_view", np.asarray(cams.rig.ref_views, dtype=np.int32))
+        materials = geometry.triangle_materials(bvh.slot_object, bvh.slot_triangle)
+        self.slot_materials = ctx.buffer(materials.astype(np.int32).tobytes())
+        self.materials = geometry.material_buffer   # (the geometry's: not released here)
+
+    def list_edges(self, gbuffers, dense, cams) -> None:
+        """edges.comp: list the silhouette pixels (after the hole fill listed the holes)."""
+        w, h = cams.rig.view_size
+        set_camera(self.edges, cams)
+        set_uniform(self.edges, "px_per_unit", float(w / cams.zpp_width))
+        set_uniform(self.edges, "ref_depth", UNIT_REF_DEPTH)
+        gl.bind_texture_array(UNIT_REF_DEPTH, gbuffers.target.depth_glo)
+        dense.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
+        dense.links.bind_to_image(LINK_IMAGE, read=True, write=True)
+        self.trace_list.bind()
+        barrier(self.ctx, "image", "storage")
+        self.edges.run(math.ceil(w / EDGES_WG), h, cams.rig.views)
+
+    def run(self, gbuffers, dense, cams, frame: int) -> None:
+        self.bvh.set_frame(frame)
+        self.bvh.bind()
+        set_camera(self.prog, cams)
+        set_uniform(self.prog, "view_size", tuple(int(v) for v in cams.rig.view_size))
+        set_uniform(self.prog, "px_per_unit", float(cams.rig.view_size[0] / cams.zpp_width))
+        set_uniform(self.prog, "ref_attributes", UNIT_REF_ATTRIBUTES)
+        gbuffers.attributes.use(UNIT_REF_ATTRIBUTES)
+        dense.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
+        gbuffers.attributes.bind_to_image(ATTRIBUTE_IMAGE, read=False, write=True)
+        self.trace_list.bind()
+        self.slot_materials.bind_to_storage_buffer(SLOT_MATERIAL_BUFFER)
+        self.materials.bind_to_storage_buffer(MATERIAL_BUFFER)
+        barrier(self.ctx, "command", "storage", "image")
+        self.prog.run_indirect(self.trace_list.buffer, offset=0)
+        barrier(self.ctx, "image", "texture")
+
+    def stats(self) -> dict[str, int]:
+        listed = self.trace_list.listed()
+        traced = min(listed, self.trace_list.capacity)
+        return {"traced": traced, "untraced": listed - traced}
+
+    def release(self) -> None:
+        if self.prog is not None:
+            self.programs.put(self.prog)
+            self.programs.put(self.edges)
+            self.slot_materials.release()
+            self.prog = None

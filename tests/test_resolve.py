@@ -1,0 +1,121 @@
+"""--resolve trace: the dense pixels no reference sample stands for (holes, cracks,
+unproven background, silhouettes) are traced against the scene's BVH."""
+import numpy as np
+import pytest
+
+from conftest import MINIMAL_SCENE, SCENES, write_scene
+from hrtgl.errors import HrtglError
+from hrtgl.metrics import psnr_per_view
+from hrtgl.renderer import Renderer
+from hrtgl.scene import load_scene
+
+RIG = dict(views=8, refs=3, view_size=(256, 192))
+
+
+def background_mask(views, scene):
+    return np.all(np.abs(views.astype(np.float64) - np.asarray(scene.background) * 255.0) < 1.5, axis=-1)
+
+
+def traced_mask(r):
+    dense = r.method_impl("hrt").dense()
+    depth, _, x = r.layout.unpack(dense.read_keys())
+    return (x == (1 << r.layout.x_bits) - 1) & (depth != r.layout.depth_max)
+
+
+@pytest.fixture(scope="module")
+def deep_run(ctx, small_display):
+    scene = load_scene(SCENES / "deep.toml")
+    out = {"scene": scene}
+    with Renderer(scene, small_display, ctx=ctx, free_space=True, **RIG) as r:
+        out["truth"] = r.views(0, method="ecvir")
+        out["fill"] = r.views(0)
+        out["fill_stats"] = r.dense_stats()
+        r.set_resolve("trace")
+        out["trace"] = r.views(0)
+        out["trace_stats"] = r.dense_stats()
+        out["traced"] = traced_mask(r)
+        out["timings"] = r.timings
+        out["dibr"] = r.views(0, method="dibr")
+        out["refs"] = list(r.rig.ref_views)
+    return out
+
+
+def test_trace_lists_every_hole_and_traces_it(deep_run):
+    fill, trace = deep_run["fill_stats"], deep_run["trace_stats"]
+    assert trace["holes"] == fill["holes"] > 0
+    # every hole, and the silhouette pixels besides, within the capacity
+    assert trace["traced"] > trace["holes"] and trace["untraced"] == 0
+    assert int(deep_run["traced"].sum()) <= trace["traced"]      # a miss shows the background
+    assert {"edges", "trace"} <= set(deep_run["timings"])
+
+
+def test_traced_pixels_are_exact(deep_run):
+    """A traced pixel shows what ECVIR's rasterizer shows there (deep is untextured)."""
+    traced = deep_run["traced"]
+    diff = np.abs(deep_run["trace"].astype(int) - deep_run["truth"]).max(-1)
+    assert traced.sum() > 1000
+    assert np.mean(diff[traced] <= 2) >= 0.99, np.mean(diff[traced] <= 2)
+
+
+def test_trace_beats_the_row_fill_and_dibr(deep_run):
+    truth = deep_run["truth"]
+    new = [v for v in range(truth.shape[0]) if v not in deep_run["refs"]]
+    fill = psnr_per_view(deep_run["fill"], truth)
+    trace = psnr_per_view(deep_run["trace"], truth)
+    dibr = psnr_per_view(deep_run["dibr"], truth)
+    assert trace[new].mean() >= fill[new].mean() + 1.0, (trace[new], fill[new])
+    assert trace.min() >= fill.min()
+    assert trace[new].mean() >= dibr[new].mean() + 1.0, (trace[new], dibr[new])
+
+
+def test_background_leaks_caught(deep_run):
+    """With the free-space test, pixels that show the background where ECVIR shows a
+    surface (background leaking into disocclusions) all but vanish when traced."""
+    scene = deep_run["scene"]
+    truth_bg = background_mask(deep_run["truth"], scene)
+    leak_fill = np.sum(background_mask(deep_run["fill"], scene) & ~truth_bg)
+    leak_trace = np.sum(background_mask(deep_run["trace"], scene) & ~truth_bg)
+    assert leak_fill > 0
+    assert leak_trace <= 0.5 * leak_fill, (leak_trace, leak_fill)
+
+
+def test_geometry_next_to_the_cameras_is_traced(ctx, small_display, tmp_path):
+    """A sphere just past the near plane, to one side: between the references it uncovers
+    wide disocclusions that the row fill smears; traced, the views match ECVIR."""
+    text = MINIMAL_SCENE.replace('''[[objects]]
+primitive = "icosphere"''', '''[[objects]]
+primitive = "icosphere"
+translate = [0.9, 0.2, 3.6]
+params = { radius = 0.35, subdivisions = 3 }
+[objects.material]
+diffuse = [0.2, 0.7, 0.3]
+
+[[objects]]
+primitive = "icosphere"''')
+    scene = load_scene(write_scene(tmp_path, text))
+    with Renderer(scene, small_display, ctx=ctx, **RIG) as r:
+        truth = r.views(0, method="ecvir")
+        fill = psnr_per_view(r.views(0), truth)
+        r.set_resolve("trace")
+        trace = psnr_per_view(r.views(0), truth)
+        stats = r.dense_stats()
+    assert stats["traced"] > 0 and stats["untraced"] == 0
+    assert trace.min() >= fill.min() + 1.0, (trace, fill)
+
+
+def test_trace_and_fill_agree_where_nothing_is_traced(ctx, small_display, knot):
+    """Reference views have no holes; the pixels neither path changes are the same."""
+    with Renderer(knot, small_display, ctx=ctx, **RIG) as r:
+        fill = r.views(0)
+        r.set_resolve("trace")
+        trace = r.views(0)
+        traced = traced_mask(r)
+        refs = list(r.rig.ref_views)
+    for v in refs:
+        same = ~traced[v]
+        assert np.array_equal(fill[v][same], trace[v][same])
+
+
+def test_bad_resolve_is_refused(ctx, small_display, knot):
+    with pytest.raises(HrtglError, match="resolve 'exact': must be one of fill, trace"):
+        Renderer(knot, small_display, ctx=ctx, resolve="exact", **RIG)
