@@ -45,7 +45,9 @@ def test_quick_results_json(quick):
             if rec["method"] != "ecvir":
                 assert len(rec["psnr_views"]) == rec["views"] and np.isfinite(rec["psnr_mean"])
             if rec["method"] in ("hrt", "dibr"):
-                assert rec["floor_ms"] > 0 and set(bench.DENSE_STAGES) <= set(rec["stages_ms"])
+                # what every dense stage runs (free_space, edges, trace come with their options)
+                assert rec["floor_ms"] > 0 and {"clear", "reproject", "holefill"} <= set(rec["stages_ms"])
+                assert rec["dense_ms"] == pytest.approx(sum(rec["stages_ms"].get(k, 0.0) for k in bench.DENSE_STAGES))
     methods = {r["method"] for r in data["records"].values()}
     assert {"hrt", "dibr", "ecvir"} <= methods
     s = data["summary"]

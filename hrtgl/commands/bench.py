@@ -71,6 +71,12 @@ def add_parser(sub):
     p.add_argument("--shininess", type=float_list, metavar="S,..", help="Fig. 13 shininess values")
     p.add_argument("--readme", metavar="FILE", help="also replace the generated block of FILE (README.md) with "
                    "the tables and charts")
+    from ..renderer import DEFAULT_RESOLVE, RESOLVES
+    from ..stages.shade import PANEL_PASS_CHOICES
+    p.add_argument("--resolve", choices=RESOLVES, default=DEFAULT_RESOLVE,
+                   help=f"HRT's pixels no reference saw: fill or trace (default {DEFAULT_RESOLVE})")
+    p.add_argument("--panel-pass", choices=PANEL_PASS_CHOICES, default="auto",
+                   help="fused, two-pass or auto (default): how hrt and dibr make the panel")
     p.add_argument("--force", action="store_true", help="discard an existing results.json and start anew")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
@@ -86,7 +92,8 @@ def run(args) -> int:
     make = bench.Settings.quick if args.quick else bench.Settings.full
     settings = make(frames=args.frames, warmup=args.warmup, display=args.display, scene_dir=Path(args.scene_dir),
                     table_scenes=args.scenes, methods=args.methods, views_list=args.view_counts,
-                    sizes=args.sizes, refs_list=args.ref_counts, blocks=args.blocks, shininess=args.shininess)
+                    sizes=args.sizes, refs_list=args.ref_counts, blocks=args.blocks, shininess=args.shininess,
+                    resolve=args.resolve, panel_pass=args.panel_pass)
     out = Path(args.out) if args.out else Path("out") / ("bench-quick" if args.quick else "bench")
     with bench.Bench(out, settings, force=args.force, progress=not args.no_progress) as b:
         print(f"renderer: {b.renderer}; {b.state['commit'] or 'no commit'}"
