@@ -19,7 +19,7 @@ import numpy as np
 from .. import gl
 from ..cameras import warp_spans
 from ..errors import HrtglError
-from .common import (RESOLVES, BOUNDS_BLOCK, BOUNDS_BUFFER, CRACK_SURFACE, FILL_MODES, HOLEFILL_WG, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, RANK_BUFFER, REF_OF_RANK_BUFFER, REPROJECT_WG,
+from .common import (RESOLVES, BOUNDS_BLOCK, BOUNDS_BUFFER, CRACK_SURFACE, FILL_MODES, HOLEFILL_WG, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, REF_OF_RANK_BUFFER, REPROJECT_WG,
                      STATS_BUFFER, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_DEPTH, barrier, defines,
                      set_camera, set_uniform)
 
@@ -143,7 +143,6 @@ class DenseViews:
         for tex in (self.keys, self.links):
             tex.filter = (0x2600, 0x2600)
         ranks = cams.reference_ranks()
-        self.rank_buffer = ctx.buffer(ranks.astype(np.uint32).tobytes())
         self.ref_of_rank_buffer = ctx.buffer(np.argsort(ranks, axis=1).astype(np.uint32).tobytes())
         self.stats_buffer = ctx.buffer(reserve=8)
         spans = warp_spans(rig.views, rig.ref_views)
@@ -247,7 +246,7 @@ class DenseViews:
                 if prog is not None:
                     self.programs.put(prog)
             self.programs.put(self.holefill)
-        for name in ("keys", "links", "rank_buffer", "ref_of_rank_buffer", "stats_buffer", "bounds_buffer", "far_rows",
+        for name in ("keys", "links", "ref_of_rank_buffer", "stats_buffer", "bounds_buffer", "far_rows",
                      "trace_list"):
             obj = getattr(self, name, None)
             if obj is not None:
