@@ -1,17 +1,19 @@
 #!/usr/bin/env python3
-"""HRT against ECVIR on every shipped scene at the seed's rig, both fill modes.
+"""HRT against ECVIR on every shipped scene at the seed's rig, with the row fill and traced.
 
-For each scene: ECVIR's views once, then HRT's views with the linear (seed Eq. 5) and the
-background fill; PSNR (8-bit RGB, all pixels) per view, the mean and worst over all views and
-over the new (non-reference) views, unfilled dense pixels, non-finite G-buffer values, and the share
-of the squared error that is background leaking into disocclusions.
+For each scene: ECVIR's views once, then HRT's views with --resolve fill (the seed's linear
+row fill, Eq. 5) and --resolve trace (the pixels no reference sample stands for traced);
+PSNR (8-bit RGB, all pixels) per view, the mean and worst over all views and over the new
+(non-reference) views, unfilled dense pixels, traced pixels, non-finite G-buffer values,
+and the share of the squared error that is background leaking into disocclusions.
 Writes docs/quality.json (raw per-view numbers) and docs/quality.md (the table README quotes).
 
     .venv/bin/python tools/quality_table.py [--display seed-8k] [--views 100] [--view-size 1024x768]
                                             [--refs 4] [--scenes knot,deep] [--out docs] [--stem NAME] [--dibr]
 
 --scenes takes shipped scene names, scene files and folders of scene files (every *.toml in it),
-comma-separated. --dibr adds colour-DIBR (same rig and fill) on the new views and HRT's lead over it.
+comma-separated. --dibr adds colour-DIBR (same rig, row fill) on the new views and traced HRT's
+lead over it.
 The real-model scenes (after tools/fetch-models; about a minute in all):
 
     .venv/bin/python tools/quality_table.py --scenes scenes/models --views 24 --view-size 320x240 \
@@ -42,7 +44,8 @@ from hrtgl.renderer import Renderer  # noqa: E402
 from hrtgl.scene import load_scene  # noqa: E402
 
 SHIPPED = ["knot", "bumpy", "city", "spheres", "deep", "materials"]
-FILLS = ("linear", "background")
+RESOLVES = ("fill", "trace")
+TARGET_MEAN, TARGET_WORST = 40.0, 36.0   # dB, over all views and over the new views (issue 12)
 
 
 def background_leak(views: np.ndarray, truth: np.ndarray, background) -> float:
@@ -96,43 +99,51 @@ def measure(ctx, path: Path, display, views: int, size, refs: int, free_space: b
             rel = str(path.resolve().relative_to(ROOT))
         except ValueError:
             rel = str(path)
-        row = {"scene": scene.name, "path": rel, "ref_views": list(r.rig.ref_views)}
-        for fill in FILLS:
-            r.set_fill(fill)
+        row = {"scene": scene.name, "path": rel, "ref_views": list(r.rig.ref_views),
+               "pixels": int(r.rig.views * r.rig.view_size[0] * r.rig.view_size[1])}
+        for resolve in RESOLVES:
+            r.set_resolve(resolve)
             views = r.views(0, method="hrt")
             p = psnr_per_view(views, truth)
-            row[fill] = dict(stats(p, new), unfilled=int(r.dense_stats()["unfilled"]),
-                             nonfinite=count_nonfinite(r.gbuffers()),
-                             background_leak=background_leak(views, truth, r.scene.background))
-            if dibr:
-                row[fill]["dibr"] = stats(psnr_per_view(r.views(0, method="dibr"), truth), new)
+            dense = r.dense_stats()
+            row[resolve] = dict(stats(p, new), unfilled=int(dense["unfilled"]), traced=int(dense.get("traced", 0)),
+                                untraced=int(dense.get("untraced", 0)), nonfinite=count_nonfinite(r.gbuffers()),
+                                background_leak=background_leak(views, truth, r.scene.background))
+        if dibr:
+            row["dibr"] = stats(psnr_per_view(r.views(0, method="dibr"), truth), new)
         return row
 
 
+def meets(res: dict) -> bool:
+    return min(res["mean"], res["mean_new"]) >= TARGET_MEAN and min(res["worst"], res["worst_new"]) >= TARGET_WORST
+
+
 def table(rows: list[dict], meta: dict) -> str:
-    dibr = all("dibr" in row["linear"] for row in rows)
-    lines = [f"HRT{' with --free-space' if meta['free_space'] else ''} against ECVIR, {meta['views']} views of {meta['view_size'][0]}x{meta['view_size'][1]}, "
-             f"{meta['refs']} references, {meta['display']} panel; PSNR in dB over all views (new views: "
-             f"the non-reference ones); unfilled, non-finite and background leak (the share of the squared error "
-             f"in pixels that show the background colour where ECVIR shows a surface) as linear / background "
-             f"fill" + ("; DIBR: colour-DIBR from the same references and fill, its mean over the new views "
-                        "and HRT's lead over it there" if dibr else "")
+    dibr = all("dibr" in row for row in rows)
+    lines = [f"HRT{' with --free-space' if meta['free_space'] else ''} against ECVIR, {meta['views']} views of "
+             f"{meta['view_size'][0]}x{meta['view_size'][1]}, {meta['refs']} references, {meta['display']} panel; "
+             f"PSNR in dB over all views and over the new (non-reference) views, with --resolve fill (the row "
+             f"fill) and --resolve trace; traced: the share of all dense pixels traced; background leak (the "
+             f"share of the squared error in pixels that show the background colour where ECVIR shows a surface) "
+             f"as fill / trace; target: mean >= {TARGET_MEAN:g} and worst >= {TARGET_WORST:g} over all and over "
+             f"new views" + ("; DIBR: colour-DIBR from the same references (row fill), its mean over the new "
+                             "views and traced HRT's lead over it there" if dibr else "")
              + f"; {meta['renderer']}, commit {meta['commit']}.", ""]
     if meta.get("command"):
         lines[-1:-1] = ["", f"    {meta['command']}"]
-    lines += ["| scene | linear mean | linear worst | linear mean (new views) | background mean | "
-              "background worst | background mean (new views) | unfilled | non-finite | background leak |"
-              + (" DIBR mean (new views) | HRT - DIBR (new views) |" if dibr else ""),
-              "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|" + ("---:|---:|" if dibr else "")]
+    lines += ["| scene | fill mean | fill worst | trace mean | trace worst | trace mean (new) | trace worst (new) | "
+              "target | traced | unfilled | non-finite | background leak |"
+              + (" DIBR mean (new) | trace - DIBR (new) |" if dibr else ""),
+              "|---|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|" + ("---:|---:|" if dibr else "")]
     for row in rows:
-        lin, bg = row["linear"], row["background"]
-        cells = [f"{lin['mean']:.2f}", f"{lin['worst']:.2f}", f"{lin['mean_new']:.2f}",
-                 f"{bg['mean']:.2f}", f"{bg['worst']:.2f}", f"{bg['mean_new']:.2f}",
-                 f"{lin['unfilled']} / {bg['unfilled']}", f"{lin['nonfinite']} / {bg['nonfinite']}",
-                 f"{100 * lin['background_leak']:.0f} % / {100 * bg['background_leak']:.0f} %"]
+        f, t = row["fill"], row["trace"]
+        cells = [f"{f['mean']:.2f}", f"{f['worst']:.2f}", f"{t['mean']:.2f}", f"{t['worst']:.2f}",
+                 f"{t['mean_new']:.2f}", f"{t['worst_new']:.2f}", "met" if meets(t) else "missed",
+                 f"{100 * t['traced'] / row['pixels']:.2f} %" + (f" (+{t['untraced']} untraced)" if t["untraced"] else ""),
+                 f"{f['unfilled']} / {t['unfilled']}", f"{f['nonfinite']} / {t['nonfinite']}",
+                 f"{100 * f['background_leak']:.0f} % / {100 * t['background_leak']:.0f} %"]
         if dibr:
-            cells += [f"{lin['dibr']['mean_new']:.2f} / {bg['dibr']['mean_new']:.2f}",
-                      f"{lin['mean_new'] - lin['dibr']['mean_new']:+.2f} / {bg['mean_new'] - bg['dibr']['mean_new']:+.2f}"]
+            cells += [f"{row['dibr']['mean_new']:.2f}", f"{t['mean_new'] - row['dibr']['mean_new']:+.2f}"]
         lines.append(f"| {row['scene']} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -173,9 +184,9 @@ def main(argv=None) -> int:
                 hint = " (the real-model scenes need tools/fetch-models first)" if "mesh file not found" in str(exc) else ""
                 print(f"quality_table: error: {exc}{hint}", file=sys.stderr)
                 return 2
-            lin, bg, name = rows[-1]["linear"], rows[-1]["background"], rows[-1]["scene"]
-            print(f"{name}: linear {lin['mean']:.2f} / {lin['worst']:.2f} dB, background {bg['mean']:.2f} / "
-                  f"{bg['worst']:.2f} dB (mean / worst), {time.perf_counter() - t0:.0f} s",
+            f, t, name = rows[-1]["fill"], rows[-1]["trace"], rows[-1]["scene"]
+            print(f"{name}: fill {f['mean']:.2f} / {f['worst']:.2f} dB, trace {t['mean']:.2f} / "
+                  f"{t['worst']:.2f} dB (mean / worst), {time.perf_counter() - t0:.0f} s",
                   file=sys.stderr, flush=True)
     finally:
         ctx.release()
