@@ -3,8 +3,9 @@
 // bracketing pair left without a sample (the nearer reference's key empty, no other
 // bracketing sample in the link image), the only ones farwarp.comp serves. Per target row
 // (view v, row y) it marks them in a bit mask, records their range, and lists each row
-// with any once, so that farwarp.comp works on those rows only. One invocation per dense
-// pixel; the buffer is cleared to 0 before the pass.
+// with any once, so that farwarp.comp works on those rows only. One invocation per 32
+// pixels of a row (one mask word: llvmpipe's cost per workgroup would exceed the loads'
+// with one pixel each); the buffer is cleared to 0 before the pass.
 layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 
 #include "common_keys.glsl"
@@ -21,10 +22,16 @@ layout(std430, binding = FAR_ROWS_BUFFER) buffer FarRows {
 
 void main() {
     ivec3 g = ivec3(gl_GlobalInvocationID);
-    if (g.x >= VIEW_W) return;
-    if (imageLoad(dense_keys, g).r != EMPTY_KEY || imageLoad(dense_others, g).r != 0u) return;
+    if (g.x >= MASK_WORDS) return;
+    uint bits = 0u;
+    for (int i = 0; i < 32; ++i) {
+        ivec3 at = ivec3(g.x * 32 + i, g.y, g.z);
+        if (at.x >= VIEW_W) break;
+        if (imageLoad(dense_keys, at).r == EMPTY_KEY && imageLoad(dense_others, at).r == 0u) bits |= 1u << uint(i);
+    }
+    if (bits == 0u) return;
     uint row = uint(g.z * VIEW_H + g.y);
-    atomicOr(marks[row * uint(MASK_WORDS) + uint(g.x / 32)], 1u << uint(g.x % 32));
-    atomicMax(first_not[row], ~uint(g.x));
-    if (atomicMax(last_plus[row], uint(g.x + 1)) == 0u) row_list[atomicAdd(listed, 1u)] = row;
+    marks[row * uint(MASK_WORDS) + uint(g.x)] = bits;
+    atomicMax(first_not[row], ~uint(g.x * 32 + findLSB(bits)));
+    if (atomicMax(last_plus[row], uint(g.x * 32 + findMSB(bits) + 1)) == 0u) row_list[atomicAdd(listed, 1u)] = row;
 }

@@ -28,6 +28,7 @@ BYTES_PER_PIXEL = 8
 MIN_SEPARATION = 1e-3  # surfaces this fraction of the depth range apart must never swap
 MAX_DEPTH_BITS = 20    # float32 log() resolves ~1e-7 of the log range: finer bins would be noise
 FAR_ROWS_BUFFER = 7    # emptyrows.comp -> farwarp.comp: the target pixels the bracketing pair left empty
+EMPTYROWS_WG = 32      # invocations of 32 pixels each: a 1024-pixel row per workgroup
 FARWARP_WG = 16       # a workgroup per listed row: few invocations, each over several blocks
 MAX_GROUPS = 65535     # GL_MAX_COMPUTE_WORK_GROUP_COUNT, the least a GL 4.3 implementation allows
 
@@ -124,7 +125,7 @@ class DenseViews:
                                 if self.warp_refs >= 2 else None)
         self.emptyrows = self.farwarp = self.far_rows = None
         if self.far:
-            self.emptyrows = programs.compute("emptyrows.comp", defines(**dict(extra, WG_X=HOLEFILL_WG)))
+            self.emptyrows = programs.compute("emptyrows.comp", defines(**dict(extra, WG_X=EMPTYROWS_WG)))
             self.farwarp = programs.compute("farwarp.comp", defines(**dict(extra, WG_X=FARWARP_WG, WG_Y=1)))
             self.far_rows = ctx.buffer(reserve=4 * (1 + (3 + math.ceil(w / 32)) * self.views * h))
         self.trace_list = trace_list
@@ -182,7 +183,7 @@ class DenseViews:
             bounds_done = False
             if self.far:
                 self.far_rows.bind_to_storage_buffer(FAR_ROWS_BUFFER)
-                self.emptyrows.run(math.ceil(w / HOLEFILL_WG), h, self.views)
+                self.emptyrows.run(math.ceil(math.ceil(w / 32) / EMPTYROWS_WG), h, self.views)
                 barrier(self.ctx, "storage", "buffer")   # farwarp.comp, and the count read here
                 listed = int(np.frombuffer(self.far_rows.read(4), np.uint32)[0])
                 if listed:
