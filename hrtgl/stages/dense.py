@@ -6,8 +6,8 @@ Per dense pixel, 8 bytes: the packed depth key of the reference pixel it shows
 Each view is warped from the two references that bracket it (cameras.bracketing_refs):
 the nearer one into the keys, the other one into the links where the nearer left the
 pixel empty or saw something farther; the farther references only serve the pixels the
-pair leaves without a sample (asked by the hole fill, row by row).
-See glsl/common_keys.glsl, reproject.comp and holefill.comp.
+pair leaves without a sample (emptyrows.comp finds those, farwarp.comp warps into them).
+See glsl/common_keys.glsl, reproject.comp, emptyrows.comp, farwarp.comp and holefill.comp.
 """
 from __future__ import annotations
 
