@@ -39,6 +39,17 @@ void main() {
     uint link = imageLoad(dense_links, g).r;
     // holes (filled with a link, or listed already: EMPTY_KEY) are not ours
     if (link != 0u || key == EMPTY_KEY || key_x(key) == X_MASK) return;
+    int ref = key_ref(key);
+    ivec3 a = ivec3(min(int(key_x(key)), ref_size.x - 1), g.y, ref);
+    bool a_drawn, b_drawn;
+    float za = ref_z(a, a_drawn);
+    // where this pixel's centre lies in A's row (nothing drawn moves as if infinitely far)
+    float factor = a_drawn ? (1.0 - zero_parallax / za) * px_per_unit : px_per_unit;
+    float shift = (view_offset(g.z) - view_offset(ref_view[ref])) * factor;
+    float delta = (float(g.x) + 0.5 - shift) - (float(a.x - ref_guard) + 0.5);
+    // a centre on its sample's centre (a view at a reference) shows what that reference
+    // rasterized there: exact, nothing to trace
+    if (abs(delta) <= SAME_CENTRE) return;
     bool bg = key_depth(key) == DEPTH_MAX;
     uint left = g.x > 0 ? imageLoad(dense_keys, g - ivec3(1, 0, 0)).r : key;
     uint right = g.x + 1 < VIEW_W ? imageLoad(dense_keys, g + ivec3(1, 0, 0)).r : key;
@@ -49,14 +60,6 @@ void main() {
         list_for_trace(g.x, g.y, g.z);
         return;
     }
-    int ref = key_ref(key);
-    ivec3 a = ivec3(min(int(key_x(key)), ref_size.x - 1), g.y, ref);
-    bool a_drawn, b_drawn;
-    float za = ref_z(a, a_drawn);
-    // where this pixel's centre lies in A's row (nothing drawn moves as if infinitely far)
-    float factor = a_drawn ? (1.0 - zero_parallax / za) * px_per_unit : px_per_unit;
-    float shift = (view_offset(g.z) - view_offset(ref_view[ref])) * factor;
-    float delta = (float(g.x) + 0.5 - shift) - (float(a.x - ref_guard) + 0.5);
     int xb = a.x + (delta >= 0.0 ? 1 : -1);
     if (xb < 0 || xb >= ref_size.x) return;
     float zb = ref_z(ivec3(xb, g.y, ref), b_drawn);

@@ -74,6 +74,8 @@ uint load_key(int x, int y, int v, inout bool unproven) {
     return key;
 }
 
+uint listed_in_row = 0u;   // pixels of this invocation's row listed for tracing (not unfilled)
+
 void fill_run(int y, int v, int start, int end, int left, int right) {
     // pixels start .. end-1 are holes; left / right: the reached pixels around them, or -1
     uint kl = left >= 0 ? imageLoad(dense_keys, ivec3(left, y, v)).r : EMPTY_KEY;
@@ -88,7 +90,10 @@ void fill_run(int y, int v, int start, int end, int left, int right) {
 #endif
     for (int x = start; x < end; ++x) {
 #if RESOLVE_MODE == RESOLVE_TRACE
-        if (list_for_trace(x, y, v)) continue;
+        if (list_for_trace(x, y, v)) {
+            listed_in_row += 1u;
+            continue;
+        }
 #endif
         uint key;
         uint link = 0u;
@@ -170,5 +175,5 @@ void main() {
     }
     if (left < VIEW_W - 1) fill_run(y, v, left + 1, VIEW_W, left, -1);
     if (holes_here > 0u) atomicAdd(holes, holes_here);
-    if (left < 0) atomicAdd(unfilled, uint(VIEW_W));
+    if (left < 0 && listed_in_row < uint(VIEW_W)) atomicAdd(unfilled, uint(VIEW_W) - listed_in_row);
 }

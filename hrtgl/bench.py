@@ -276,7 +276,7 @@ class Job:
 
 
 def record_key(scene_id: str, display_id: str, method: str, views: int, view_size, refs: int, fill: str,
-               resolve: str = "fill") -> str:
+               resolve: str) -> str:
     m = "-" if method in REFLESS else str(refs)
     return f"{scene_id}/{display_id}/{method}/n{views}/{view_size[0]}x{view_size[1]}/m{m}/{fill}/{resolve}"
 

@@ -27,6 +27,7 @@ from pathlib import Path
 from .cameras import Rig
 from .display import Display
 from .errors import HrtglError
+from .renderer import DEFAULT_RESOLVE
 from .scene import Scene
 
 CONNECT_TIMEOUT_S = 30.0
@@ -40,7 +41,7 @@ class Job:
     rig: Rig
     method: str = "hrt"
     fill: str = "linear"
-    resolve: str = "fill"
+    resolve: str = DEFAULT_RESOLVE
     quilt: bool = False
 
 

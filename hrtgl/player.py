@@ -26,8 +26,10 @@ from .context import create_context
 from .errors import HrtglError
 from .methods import REGISTRY
 from .output import write_png
-from .renderer import FILLS, Renderer
+from .renderer import DEFAULT_RESOLVE, FILLS, Renderer
 
+# What F cycles through: (resolve, fill) for the dense pixels no reference sample stands for
+HOLE_MODES = (("trace", "linear"), ("fill", "linear"), ("fill", "background"))
 # Steps of the live keys (Shift picks the coarse one).
 D_H_FINE, D_H_COARSE = 0.01, 0.10        # fractions of the starting zero-parallax distance d_h
 ANGLE_FINE, ANGLE_COARSE = 1.0, 5.0      # degrees
@@ -42,7 +44,8 @@ KEY_TABLE = (
     ("] / [", "views N up / down by 1 (Shift: double / halve)"),
     (". / ,", "reference views M up / down by 1"),
     ("Tab", "next method (" + ", ".join(REGISTRY) + ")"),
-    ("F", "next fill mode (" + ", ".join(FILLS) + ")"),
+    ("F", "next way to resolve what no reference saw ("
+     + ", ".join("trace" if res == "trace" else f"fill {fill}" for res, fill in HOLE_MODES) + ")"),
     ("Space", "pause / resume the animation"),
     ("arrows / WASD", "move the centre camera left, right, forward, back (Shift: 5x)"),
     ("C", "screenshot of the panel (PNG)"),
@@ -197,7 +200,8 @@ class Player:
 
     def __init__(self, scene, display, *, method: str = "hrt", fill: str = "linear", monitor=None,
                  windowed: bool = False, frames: int | None = None, record=None, screenshots=".",
-                 say=None, source=None, panel_pass: str = "auto", resolve: str = "fill", **rig_overrides):
+                 say=None, source=None, panel_pass: str = "auto", resolve: str = DEFAULT_RESOLVE,
+                 **rig_overrides):
         if method not in REGISTRY:
             raise HrtglError(f"method '{method}': must be one of {', '.join(REGISTRY)}")
         self.scene = scene
@@ -208,7 +212,7 @@ class Player:
         self.say = say or (lambda text: print(text, flush=True))
         self.start_rig = resolve_rig(scene, display, **rig_overrides)
         self.start_camera = scene.camera
-        self.start_method, self.start_fill = method, fill
+        self.start_method, self.start_fill, self.start_resolve = method, fill, resolve
         cam = scene.camera
         self.move_unit = float(np.linalg.norm(np.subtract(cam.target, cam.position)))
         self.frame = 0            # animation frame (advances unless paused)
@@ -434,9 +438,18 @@ class Player:
         self.say(f"player: method {r.method}")
 
     def next_fill(self) -> None:
+        """F: the next of HOLE_MODES (quilts, which have no dense views: the next fill)."""
         r = self.renderer
-        r.set_fill(FILLS[(FILLS.index(r.fill) + 1) % len(FILLS)])
-        self.say(f"player: fill {r.fill}")
+        if not hasattr(r, "set_resolve"):
+            r.set_fill(FILLS[(FILLS.index(r.fill) + 1) % len(FILLS)])
+            self.say(f"player: fill {r.fill}")
+            return
+        now = (r.resolve, r.fill if r.resolve == "fill" else "linear")
+        i = HOLE_MODES.index(now) if now in HOLE_MODES else -1
+        resolve, fill = HOLE_MODES[(i + 1) % len(HOLE_MODES)]
+        r.set_resolve(resolve)
+        r.set_fill(fill)
+        self.say(f"player: {'trace' if resolve == 'trace' else 'fill ' + fill}")
 
     def toggle_pause(self) -> None:
         self.paused = not self.paused
@@ -476,6 +489,8 @@ class Player:
         r.method = self.start_method
         if r.fill != self.start_fill:
             r.set_fill(self.start_fill)
+        if getattr(r, "resolve", self.start_resolve) != self.start_resolve:
+            r.set_resolve(self.start_resolve)
         self.frame = 0
         self.paused = False
         self.say("player: reset to the start")
@@ -522,7 +537,8 @@ class Player:
     def overlay_text(self) -> str:
         r = self.renderer
         state = "paused" if self.paused else "playing"
-        return (f"hrtgl player  (H hides this)\n{self.status_text()}\nfill {r.fill}  frame {self.frame} "
+        holes = f"fill {r.fill}" if getattr(r, "resolve", "fill") == "fill" else "trace"
+        return (f"hrtgl player  (H hides this)\n{self.status_text()}\n{holes}  frame {self.frame} "
                 f"({state})\n\n" + "\n".join(f"{k}\t{what}" for k, what in KEY_TABLE))
 
     def read_screen(self) -> np.ndarray:

@@ -30,7 +30,7 @@ from .stages.shade import check_panel_pass, choose_panel_pass
 
 FILLS = ("linear", "background")
 RESOLVES = ("fill", "trace")
-DEFAULT_RESOLVE = "fill"
+DEFAULT_RESOLVE = "trace"
 
 
 class Renderer:
@@ -39,8 +39,9 @@ class Renderer:
     ``ctx``: an existing moderngl context (e.g. a window's); by default a headless
     EGL context is created (and released by close()). ``rig_overrides``: views,
     refs, zero_parallax, viewing_angle, spacing, view_size (see resolve_rig).
-    ``warp_refs``: how many references, nearest first, each dense view warps
-    (default: all of them). ``panel_pass``: how methods that read dense views (hrt,
+    ``warp_refs``: which references may serve a dense view: 1 the nearer of the two
+    that bracket it, 2 the bracketing pair, more (the default: all) also the farther
+    ones, for the pixels the pair leaves without a sample (stages/dense.py). ``panel_pass``: how methods that read dense views (hrt,
     dibr) make the panel: 'fused' (shade and interleave in one pass), 'two-pass'
     (shade every view pixel once, then interleave) or 'auto' (the cheaper for the
     rig by the measured cost model, stages/shade.py choose_panel_pass); the panels

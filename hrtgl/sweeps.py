@@ -164,7 +164,8 @@ def check_frame(r: Renderer, frame: int = 0, methods=None, fills=FILLS) -> list[
     Each row: method, fill, psnr (dB, all views' pixels pooled: views a method gets exactly
     right count by their squared error, not as 100 dB), mean_psnr and worst_psnr over views
     (and worst_view), nonfinite (float
-    buffers), holes and unfilled (dense pixels, summed over views), panel_mean (the
+    buffers), holes, unfilled and (HRT with --resolve trace) traced / untraced (dense
+    pixels, summed over views), resolve, panel_mean (the
     interleaved panel's mean value, which a NaN-black panel would give away)."""
     methods = list(methods or warping_methods())
     truth = r.views(frame, method="ecvir")
@@ -177,10 +178,11 @@ def check_frame(r: Renderer, frame: int = 0, methods=None, fills=FILLS) -> list[
                 panel = r.panel(frame, method=m)
                 views = r.views(frame, method=m)
                 p = psnr_per_view(views, truth)
-                rows.append(dict(method=m, fill=fill, psnr=psnr(views, truth), mean_psnr=float(p.mean()),
-                                 worst_psnr=float(p.min()), worst_view=int(p.argmin()),
+                resolve = r.resolve if m == "hrt" else "fill"   # DIBR always fills
+                rows.append(dict(method=m, fill=fill, resolve=resolve, psnr=psnr(views, truth),
+                                 mean_psnr=float(p.mean()), worst_psnr=float(p.min()), worst_view=int(p.argmin()),
                                  nonfinite=buffer_nonfinite(r, m), panel_mean=float(panel.mean()),
-                                 **r.dense_stats()))
+                                 **r.dense_stats(m)))
     finally:
         r.set_fill(old_fill)
     return rows

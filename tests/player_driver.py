@@ -39,7 +39,7 @@ class Run:
         r = p.renderer
         return {"rig": {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(r.rig).items()},
                 "camera": {"position": list(r.scene.camera.position), "target": list(r.scene.camera.target)},
-                "method": r.method, "fill": r.fill, "frame": p.frame, "paused": p.paused,
+                "method": r.method, "fill": r.fill, "resolve": r.resolve, "frame": p.frame, "paused": p.paused,
                 "overlay": p.overlay_on, "fb_size": list(p.fb_size), "gl_error": p.ctx.error}
 
     def tick(self, p: Player, label: str, **info) -> dict:

@@ -14,7 +14,8 @@ from hrtgl.stages.floor import FloorPass
 @pytest.fixture(scope="module")
 def spheres_run(ctx, small_display):
     scene = load_scene(SCENES / "spheres.toml")
-    with Renderer(scene, small_display, ctx=ctx, views=8, refs=3) as r:
+    # with the row fill, HRT and DIBR share one dense stage (DIBR never traces)
+    with Renderer(scene, small_display, ctx=ctx, views=8, refs=3, resolve="fill") as r:
         truth = r.views(0, method="ecvir")
         hrt = r.views(0, method="hrt")
         hrt_keys = r.method_impl("hrt").dense().read_keys().copy()

@@ -88,7 +88,7 @@ def test_reference_views_match_ecvir(ctx, small_display, scene_name):
     and float16 normal before gave 57 dB on the knot)."""
     from hrtgl.metrics import psnr_per_view
     scene = load_scene(SCENES / scene_name)
-    with Renderer(scene, small_display, ctx=ctx, views=5, refs=5) as r:
+    with Renderer(scene, small_display, ctx=ctx, views=5, refs=5, resolve="fill") as r:
         p = psnr_per_view(r.views(0), r.views(0, method="ecvir"))
         gbuf = r.gbuffers()
     assert p.min() >= 60.0, p

@@ -123,6 +123,7 @@ class Headless:
         rig["view_size"] = tuple(rig["view_size"])
         self.r.set_rig(Rig(**rig))
         self.r.set_fill(state["fill"])
+        self.r.set_resolve(state["resolve"])
         return self.r.panel(state["frame"], method=state["method"])
 
     def close(self):
@@ -161,7 +162,7 @@ def test_window_framebuffer_equals_headless(tmp_path, headless):
     assert "its current mode is the panel's resolution" in result["messages"][0]
     assert [s["rendered"]["frame"] for s in result["steps"]] == [0, 1, 2, 3, 4]
     assert result["steps"][3]["rendered"]["method"] == next_method("hrt")
-    assert result["steps"][4]["rendered"]["fill"] == "background"
+    assert result["steps"][4]["rendered"]["resolve"] == "fill"     # F: trace -> fill linear
     for step in result["steps"]:
         assert step["drew"] and step["after"]["gl_error"] == "GL_NO_ERROR"
         screen = screens[step["label"]]
@@ -191,7 +192,7 @@ def test_each_tweak_steps_and_changes_the_frame(tmp_path, headless, knot):
         "views_halve": ("views", lambda s: s["rig"]["views"] // 2),
         "refs_up": ("refs", lambda s: s["rig"]["refs"] + 1),
         "refs_down": ("refs", lambda s: s["rig"]["refs"] - 1),
-        "fill": ("fill", lambda s: "background"),
+        "fill": ("resolve", lambda s: "fill"),       # F: trace -> fill linear
         "method": ("method", lambda s: next_method(s["method"])),
         "method_back": ("method", lambda s: "hrt"),
         "move_right": ("position", lambda s: np.add(s["camera"]["position"], MOVE_FINE * unit * right)),
@@ -226,8 +227,8 @@ def test_each_tweak_steps_and_changes_the_frame(tmp_path, headless, knot):
         assert np.array_equal(screens[label], expected), (label, int((screens[label] != expected).sum()))
     assert any("without subpixels" in m and "kept views = 16" in m for m in steps["views_lens_refuses"]["said"])
     start, reset = steps["start"]["rendered"], steps["reset"]["rendered"]
-    assert {k: reset[k] for k in ("rig", "camera", "method", "fill", "frame")} == \
-        {k: start[k] for k in ("rig", "camera", "method", "fill", "frame")}
+    assert {k: reset[k] for k in ("rig", "camera", "method", "fill", "resolve", "frame")} == \
+        {k: start[k] for k in ("rig", "camera", "method", "fill", "resolve", "frame")}
     assert np.array_equal(screens["reset"], screens["start"])
     # clamps: each stops at its bound with a message, then says it stays there
     clamps, near = result["clamps"], result["near"]

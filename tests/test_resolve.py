@@ -26,7 +26,7 @@ def traced_mask(r):
 def deep_run(ctx, small_display):
     scene = load_scene(SCENES / "deep.toml")
     out = {"scene": scene}
-    with Renderer(scene, small_display, ctx=ctx, free_space=True, **RIG) as r:
+    with Renderer(scene, small_display, ctx=ctx, free_space=True, resolve="fill", **RIG) as r:
         out["truth"] = r.views(0, method="ecvir")
         out["fill"] = r.views(0)
         out["fill_stats"] = r.dense_stats()
@@ -93,7 +93,7 @@ diffuse = [0.2, 0.7, 0.3]
 [[objects]]
 primitive = "icosphere"''')
     scene = load_scene(write_scene(tmp_path, text))
-    with Renderer(scene, small_display, ctx=ctx, **RIG) as r:
+    with Renderer(scene, small_display, ctx=ctx, resolve="fill", **RIG) as r:
         truth = r.views(0, method="ecvir")
         fill = psnr_per_view(r.views(0), truth)
         r.set_resolve("trace")
@@ -103,17 +103,19 @@ primitive = "icosphere"''')
     assert trace.min() >= fill.min() + 1.0, (trace, fill)
 
 
-def test_trace_and_fill_agree_where_nothing_is_traced(ctx, small_display, knot):
-    """Reference views have no holes; the pixels neither path changes are the same."""
-    with Renderer(knot, small_display, ctx=ctx, **RIG) as r:
+def test_reference_views_are_not_traced(ctx, small_display, knot):
+    """A view at a reference shows that reference's own rasterized pixels: nothing there
+    is listed (every centre sits on its sample's centre), so both paths give it alike."""
+    with Renderer(knot, small_display, ctx=ctx, resolve="fill", **RIG) as r:
         fill = r.views(0)
         r.set_resolve("trace")
         trace = r.views(0)
         traced = traced_mask(r)
         refs = list(r.rig.ref_views)
+    assert traced.any()
     for v in refs:
-        same = ~traced[v]
-        assert np.array_equal(fill[v][same], trace[v][same])
+        assert not traced[v].any()
+        assert np.array_equal(fill[v], trace[v])
 
 
 def test_bad_resolve_is_refused(ctx, small_display, knot):

@@ -53,24 +53,36 @@ def test_angle_sweep_psnr_falls_smoothly(knot_renderer):
     for a in angles:
         r.set_rig(viewing_angle=a)
         cover = covered(r)
-        got = sweeps._tag(sweeps.check_frame(r), sweep="angle", value=a)
-        check_rows(got, cover=cover)
-        rows += [dict(row, covered=cover) for row in got]
+        for resolve in ("fill", "trace"):
+            r.set_resolve(resolve)
+            got = sweeps._tag(sweeps.check_frame(r), sweep="angle", value=a)
+            check_rows(got, cover=cover)
+            rows += [dict(row, covered=cover) for row in got if resolve == "trace" or row["method"] == "hrt"]
+    r.set_resolve("trace")
     r.set_rig(viewing_angle=20.0)
     assert not rows[-1]["covered"]          # 170 degrees: references 2.2 windows apart ...
-    assert any(row["unfilled"] > 0 for row in rows if not row["covered"])   # ... leave rows empty
+    wide = [row for row in rows if not row["covered"]]
+    # ... leave rows that no reference reaches: the row fill (DIBR's, HRT's with --resolve
+    # fill) leaves them unfilled, --resolve trace traces them
+    assert any(row["unfilled"] > 0 for row in wide if row["resolve"] == "fill")
+    assert all(row["unfilled"] == 0 and row["traced"] > 0 for row in wide if row["resolve"] == "trace")
+    # from 10 degrees on (0 is no warp at all): falls overall, and smoothly: at 64x48 one-pixel
+    # silhouette differences move PSNR up by ~1 dB between neighbouring angles (measured, row
+    # fill: +0.7 dB from 10 to 20 degrees; traced: +1.3 dB), and no cliff: at most 0.3 dB
+    # lost per degree (measured at most 0.2, 90 -> 120)
+    rise = {"fill": 1.0, "trace": 1.5}
     for method in sweeps.warping_methods():
-        for fill in ("linear", "background"):
-            p = [row["psnr"] for row in rows if row["method"] == method and row["fill"] == fill]
-            assert p[0] > 45.0, p                         # 0 degrees: every view is the centre one
-            # from 10 degrees on (0 is no warp at all): falls overall, and smoothly: at 64x48
-            # one-pixel silhouette differences move PSNR by up to ~1 dB between neighbouring
-            # angles (measured +0.7 dB from 10 to 20 degrees), so up by at most 1 dB, and no
-            # cliff: at most 0.3 dB lost per degree (measured at most 0.2, 90 -> 120 degrees)
-            steps = np.diff(p[1:])
-            slopes = steps / np.diff(angles[1:])
-            assert np.all(steps <= 1.0) and np.all(slopes >= -0.3), (method, fill, np.round(p, 2))
-            assert p[-1] < p[1] - 5.0, (method, fill, np.round(p, 2))
+        for resolve in ("fill", "trace") if method == "hrt" else ("fill",):
+            for fill in ("linear", "background"):
+                p = [row["psnr"] for row in rows
+                     if row["method"] == method and row["fill"] == fill and row["resolve"] == resolve]
+                assert len(p) == len(angles)
+                assert p[0] > 45.0, p                         # 0 degrees: every view is the centre one
+                steps = np.diff(p[1:])
+                slopes = steps / np.diff(angles[1:])
+                assert np.all(steps <= rise[resolve]) and np.all(slopes >= -0.3), (method, resolve, fill,
+                                                                                   np.round(p, 2))
+                assert p[-1] < p[1] - 5.0, (method, resolve, fill, np.round(p, 2))
 
 
 def test_views_sweep_to_the_layer_limit(knot_renderer):

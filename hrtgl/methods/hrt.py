@@ -4,6 +4,7 @@ pixels no reference saw traced exactly (stage 2c), deferred shading and interlea
 (stages 3+4: fused in one pass, or shade-then-interleave)."""
 from __future__ import annotations
 
+from ..cameras import MAX_VIEWS
 from ..errors import HrtglError
 from ..stages.dense import DenseViews
 from ..stages.gbuffer import GBuffers
@@ -20,7 +21,9 @@ class HRT(Method):
     def trace_layers(self) -> int:
         """Attribute layers past the references for traced samples (0 without tracing)."""
         r = self.r
-        return trace_layers(r.rig.views, r.rig.view_size, r.cams.ref_size) if r.resolve == "trace" else 0
+        if r.resolve != "trace":
+            return 0
+        return trace_layers(r.rig.views, r.rig.view_size, r.cams.ref_size, r.rig.refs, max_layers=MAX_VIEWS)
 
     def gbuffers(self) -> GBuffers:
         r = self.r
@@ -51,7 +54,7 @@ class HRT(Method):
         r = self.r
         bvh = r.method_impl("brt").scene_bvh()   # the scene's BVHs, built once, shared with BRT
         dense = self.dense("trace")
-        return r.stage("resolve", (r.rig.refs, r.rig.ref_views, r.rig.view_size, r.layout, id(dense)),
+        return r.stage("resolve", (r.rig.refs, r.rig.ref_views, r.rig.view_size, r.layout, dense.trace_list.capacity),
                        lambda: TraceResolve(r.ctx, r.programs, bvh, r.geometry, r.layout, r.cams,
                                             dense.trace_list))
 
@@ -87,7 +90,7 @@ class HRT(Method):
             raise HrtglError("no HRT frame has been rendered yet")
         stats = self.dense().stats()
         if r.resolve == "trace":
-            stats.update(self.resolver().stats())
+            stats.update(TraceResolve.stats(self.dense()))
         return stats
 
     def render_panel(self, framebuffer):

@@ -28,14 +28,19 @@ from .common import (ATTRIBUTE_IMAGE, MATERIAL_BUFFER, KEY_IMAGE, LINK_IMAGE, RE
                      UNIT_REF_ATTRIBUTES, UNIT_REF_DEPTH, barrier, defines, set_camera, set_uniform)
 
 LIST_HEADER = 16   # uvec4: workgroups x, y, z of resolve.comp, pixels listed
-TRACE_SHARE = 0.05  # room for tracing this share of all dense pixels
+TRACE_SHARE = 0.05  # room for tracing this share of all dense pixels ...
+TRACE_FLOOR = 1 << 22  # ... or for this many (every pixel of a smaller rig: no overflow there)
 EDGES_WG = 64
+SAME_CENTRE = 1e-3  # pixels: a dense pixel's centre this close to its sample's is that sample (edges.comp)
 
 
-def trace_layers(views: int, view_size, ref_size) -> int:
-    """Attribute layers (each of the reference size) for TRACE_SHARE of the N x W x H pixels."""
+def trace_layers(views: int, view_size, ref_size, refs: int, max_layers: int = 2048) -> int:
+    """Attribute layers (each of the reference size) for the traced samples: room for
+    TRACE_SHARE of the N x W x H pixels, at least TRACE_FLOOR of them (all of a rig that
+    has fewer), within the texture-array layer limit."""
     pixels = views * view_size[0] * view_size[1]
-    return max(1, math.ceil(TRACE_SHARE * pixels / (ref_size[0] * ref_size[1])))
+    room = min(pixels, max(math.ceil(TRACE_SHARE * pixels), TRACE_FLOOR))
+    return max(1, min(math.ceil(room / (ref_size[0] * ref_size[1])), max_layers - refs))
 
 
 class TraceList:
@@ -67,15 +72,17 @@ class TraceResolve:
     """The trace pass: the listed pixels' rays -> G-buffer samples (resolve.comp)."""
 
     def __init__(self, ctx, programs, bvh, geometry, layout, cams, trace_list: TraceList):
+        """``trace_list``: the dense stage's (for its capacity; run() takes the list from the
+        dense stage it is given)."""
         self.ctx = ctx
         self.programs = programs
         self.bvh = bvh
-        self.trace_list = trace_list
+        self.capacity = trace_list.capacity
         refs = cams.rig.refs
         w, h = cams.rig.view_size
         self.prog = programs.compute("resolve.comp", defines(N_REFS=refs, WG_X=RESOLVE_WG, **bvh.defines(),
                                                              **layout.defines(), **trace_list.defines()))
-        self.edges = programs.compute("edges.comp", defines(N_REFS=refs, WG_X=EDGES_WG, VIEW_W=w,
+        self.edges = programs.compute("edges.comp", defines(N_REFS=refs, WG_X=EDGES_WG, VIEW_W=w, SAME_CENTRE=SAME_CENTRE,
                                                             **layout.defines(), **trace_list.defines()))
         for prog in (self.prog, self.edges):
             set_uniform(prog, "ref_view", np.asarray(cams.rig.ref_views, dtype=np.int32))
@@ -92,7 +99,7 @@ class TraceResolve:
         gl.bind_texture_array(UNIT_REF_DEPTH, gbuffers.target.depth_glo)
         dense.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
         dense.links.bind_to_image(LINK_IMAGE, read=True, write=True)
-        self.trace_list.bind()
+        dense.trace_list.bind()
         barrier(self.ctx, "image", "storage")
         self.edges.run(math.ceil(w / EDGES_WG), h, cams.rig.views)
 
@@ -106,16 +113,17 @@ class TraceResolve:
         gbuffers.attributes.use(UNIT_REF_ATTRIBUTES)
         dense.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
         gbuffers.attributes.bind_to_image(ATTRIBUTE_IMAGE, read=False, write=True)
-        self.trace_list.bind()
+        dense.trace_list.bind()
         self.slot_materials.bind_to_storage_buffer(SLOT_MATERIAL_BUFFER)
         self.materials.bind_to_storage_buffer(MATERIAL_BUFFER)
         barrier(self.ctx, "command", "storage", "image")
-        self.prog.run_indirect(self.trace_list.buffer, offset=0)
+        self.prog.run_indirect(dense.trace_list.buffer, offset=0)
         barrier(self.ctx, "image", "texture")
 
-    def stats(self) -> dict[str, int]:
-        listed = self.trace_list.listed()
-        traced = min(listed, self.trace_list.capacity)
+    @staticmethod
+    def stats(dense) -> dict[str, int]:
+        listed = dense.trace_list.listed()
+        traced = min(listed, dense.trace_list.capacity)
         return {"traced": traced, "untraced": listed - traced}
 
     def release(self) -> None:
