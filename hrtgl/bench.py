@@ -562,7 +562,10 @@ class Bench:
                 "display": disp_id, "panel": list(r.display.size), "views": rig.views,
                 "view_size": list(rig.view_size), "refs": None if method in REFLESS else rig.refs,
                 "ref_views": None if method in REFLESS else list(rig.ref_views),
-                "viewing_angle": rig.viewing_angle, "fill": s.fill, "resolve": s.resolve,
+                "viewing_angle": rig.viewing_angle, "fill": s.fill,
+                # what each method does with the pixels no reference saw: DIBR always fills,
+                # ECVIR and BRT have no such pixels
+                "resolve": s.resolve if method == "hrt" else ("fill" if method == "dibr" else None),
                 "panel_pass": s.panel_pass, "panel_path": r.panel_pass_for(method),
                 "frames": frames, "warmup": s.warmup, "first_frame_ms": first[key],
                 "frame_ms": statistics.median(t["total"] for t in runs[key]),

@@ -48,6 +48,10 @@ def test_quick_results_json(quick):
                 # what every dense stage runs (free_space, edges, trace come with their options)
                 assert rec["floor_ms"] > 0 and {"clear", "reproject", "holefill"} <= set(rec["stages_ms"])
                 assert rec["dense_ms"] == pytest.approx(sum(rec["stages_ms"].get(k, 0.0) for k in bench.DENSE_STAGES))
+            # HRT resolves as asked (quick settings: the default, trace); DIBR always fills
+            assert rec["resolve"] == {"hrt": "trace", "dibr": "fill"}.get(rec["method"])
+            if rec["method"] == "hrt":
+                assert {"edges", "trace"} <= set(rec["stages_ms"])
     methods = {r["method"] for r in data["records"].values()}
     assert {"hrt", "dibr", "ecvir"} <= methods
     s = data["summary"]
