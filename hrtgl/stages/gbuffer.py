@@ -14,9 +14,12 @@ from __future__ import annotations
 import numpy as np
 
 from .. import gl
+from ..cameras import MAX_TEXTURE_BYTES
+from ..errors import HrtglError
 from .common import UNIT_REF_ATTRIBUTES, UNIT_REF_DEPTH, VIEW_BUFFER, defines, read_layers, set_uniform
 
-BYTES_PER_PIXEL = 4 + 16
+BYTES_PER_TEXEL = 16   # the RGBA32UI attribute texel
+BYTES_PER_PIXEL = 4 + BYTES_PER_TEXEL
 
 
 class GBuffers:
@@ -29,8 +32,15 @@ class GBuffers:
         self.prog = programs.get(defines(), vertex_shader="geometry.vert", fragment_shader="gbuffer.frag")
         self.prog_textured = None   # HAS_DIFFUSE_TEXTURE variant, made for scenes with textured parts
         w, h = size
-        # layers past the references: --resolve trace's traced samples (stages/resolve.py)
-        self.attributes = ctx.texture_array((w, h, refs + extra_layers), 4, dtype="u4")
+        layers = refs + extra_layers   # past the references: --resolve trace's samples (stages/resolve.py)
+        if w * h * layers * BYTES_PER_TEXEL > MAX_TEXTURE_BYTES:
+            fix = ("--resolve fill, fewer or smaller views or fewer references"
+                   if extra_layers and w * h * refs * BYTES_PER_TEXEL <= MAX_TEXTURE_BYTES
+                   else "smaller views or fewer references")
+            raise HrtglError(f"{refs} references of {w}x{h} (and {extra_layers} layers for traced samples) need "
+                             f"{w * h * layers * BYTES_PER_TEXEL / 2**30:.1f} GiB of G-buffer attributes, over the "
+                             f"2 GiB texture limit: use {fix}")
+        self.attributes = ctx.texture_array((w, h, layers), 4, dtype="u4")
         self.attributes.filter = (0x2600, 0x2600)
         self.target = gl.LayeredTarget(ctx, size, refs, [self.attributes])
 
