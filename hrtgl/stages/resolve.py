@@ -72,12 +72,11 @@ class TraceResolve:
     """The trace pass: the listed pixels' rays -> G-buffer samples (resolve.comp)."""
 
     def __init__(self, ctx, programs, bvh, geometry, layout, cams, trace_list: TraceList):
-        """``trace_list``: the dense stage's (for its capacity; run() takes the list from the
-        dense stage it is given)."""
+        """``trace_list``: the dense stage's, for its capacity (list_edges() and run() take the
+        list from the dense stage they are given)."""
         self.ctx = ctx
         self.programs = programs
         self.bvh = bvh
-        self.capacity = trace_list.capacity
         refs = cams.rig.refs
         w, h = cams.rig.view_size
         self.prog = programs.compute("resolve.comp", defines(N_REFS=refs, WG_X=RESOLVE_WG, **bvh.defines(),
@@ -112,6 +111,7 @@ class TraceResolve:
         set_uniform(self.prog, "ref_attributes", UNIT_REF_ATTRIBUTES)
         gbuffers.attributes.use(UNIT_REF_ATTRIBUTES)
         dense.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
+        dense.links.bind_to_image(LINK_IMAGE, read=True, write=True)   # a traced pixel's link: its slot
         gbuffers.attributes.bind_to_image(ATTRIBUTE_IMAGE, read=False, write=True)
         dense.trace_list.bind()
         self.slot_materials.bind_to_storage_buffer(SLOT_MATERIAL_BUFFER)
