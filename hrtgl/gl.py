@@ -51,6 +51,7 @@ def _gl():
         u, i, p, f = ctypes.c_uint, ctypes.c_int, ctypes.c_void_p, ctypes.c_float
         sig = {
             "glClipControl": (None, [u, u]),
+            "glClearBufferfv": (None, [u, i, ctypes.POINTER(f)]),
             "glGenTextures": (None, [i, ctypes.POINTER(u)]),
             "glDeleteTextures": (None, [i, ctypes.POINTER(u)]),
             "glBindTexture": (None, [u, u]),
@@ -104,6 +105,7 @@ def clear_texture_u32(glo: int, value: int, components: int = 1) -> None:
     _gl().glClearTexImage(glo, 0, fmt, GL_UNSIGNED_INT, ctypes.cast(data, ctypes.c_void_p))
 
 
+GL_DEPTH = 0x1801
 GL_TEXTURE0 = 0x84C0
 GL_TIME_ELAPSED = 0x88BF
 GL_QUERY_RESULT = 0x8866
@@ -270,14 +272,18 @@ class LayeredTarget:
             raise HrtglError(f"OpenGL error {after} while wrapping a layered framebuffer")
         self._released = False
 
-    def use(self, color=(0.0, 0.0, 0.0, 0.0), depth: float = 0.0, clear: bool = True):
+    def use(self, color=(0.0, 0.0, 0.0, 0.0), depth: float = 0.0, clear: bool = True, depth_only: bool = False):
         """Bind, set the viewport by hand (detect_framebuffer does not know it), clear
-        (unless ``clear=False``: a pass that writes every pixel).
+        (unless ``clear=False``: a pass that writes every pixel; ``depth_only``: the depth
+        alone, for integer colour attachments, which glClear leaves undefined and which
+        their owner clears with clear_texture_u32).
 
         depth 0.0 is the far plane under reversed-Z."""
         self.framebuffer.use()
         self.ctx.viewport = (0, 0, self.size[0], self.size[1])
-        if clear:
+        if depth_only:
+            _gl().glClearBufferfv(GL_DEPTH, 0, (ctypes.c_float * 1)(depth))
+        elif clear:
             self.ctx.clear(*color, depth=depth)
 
     def release(self):

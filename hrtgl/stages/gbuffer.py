@@ -46,7 +46,7 @@ class GBuffers:
 
     def render(self, geometry, ref_view_buffer, frame: int) -> None:
         near, far = geometry.scene.camera.near, geometry.scene.camera.far   # fixed for a Renderer
-        self.target.use(depth=0.0)
+        self.target.use(depth=0.0, depth_only=True)
         gl.clear_texture_u32(self.attributes.glo, 0, components=4)   # z = 0: nothing drawn
         for prog in (self.prog, self.prog_textured):
             if prog is not None:
