@@ -31,6 +31,11 @@ def test_render_outputs_and_force(tmp_path):
     assert quilt.shape == (4 * 192, 2 * 256, 3)
     record = json.loads((out / "render.json").read_text())
     assert record["rig"]["views"] == 8 and len(record["frames"]) == 2
+    # the commit of the checkout the installed package came from (tools/setup records it)
+    if (SCENES.parent / ".git").exists():
+        head = subprocess.run(["git", "-C", str(SCENES.parent), "rev-parse", "--short", "HEAD"], capture_output=True,
+                              text=True).stdout.strip()
+        assert record["commit"] in (head, f"{head}+uncommitted"), (record["commit"], head)
     assert "llvmpipe" in record["renderer"] or record["renderer"]
     stages = set(record["frames"][0]["timings_ms"])
     assert stages >= {"gbuffer", "reproject", "holefill"}

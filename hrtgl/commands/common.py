@@ -131,12 +131,18 @@ def cpu_count() -> int:
 
 
 def git_commit() -> str | None:
-    """The commit of the hrtgl checkout this runs from, if it is one."""
+    """The commit of the hrtgl checkout this runs from, else the one tools/setup installed
+    this package from (hrtgl/_install_commit.txt; '+uncommitted' when hrtgl/ or glsl/ had
+    changes then), else None."""
     import subprocess
     from pathlib import Path
     root = Path(__file__).resolve().parents[2]
     if not (root / ".git").exists():
-        return None
+        stamp = Path(__file__).resolve().parents[1] / "_install_commit.txt"
+        try:
+            return stamp.read_text().strip() or None
+        except OSError:
+            return None
     try:
         out = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"], capture_output=True,
                              text=True, timeout=5)
