@@ -36,7 +36,7 @@ ANGLE_FINE, ANGLE_COARSE = 1.0, 5.0      # degrees
 ANGLE_MAX = 179.0                        # the rig allows [0, 180)
 MOVE_FINE, MOVE_COARSE = 0.02, 0.10      # fractions of the starting camera-to-target distance
 
-# (keys, what they do): the table H prints and the overlay shows (README "Player" has it too).
+# (keys, what they do): the table H prints and the overlay shows (docs/player.md has it too).
 KEY_TABLE = (
     ("H", "this key table on the terminal; on-screen overlay on/off"),
     ("= / -", "d_h up / down by 1% of its starting value (Shift: 10%)"),

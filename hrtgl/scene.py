@@ -3,7 +3,7 @@
 A scene carries only what Blinn-Phong deferred shading needs: a centre
 camera, an optional rig section, point lights, objects (a primitive or a mesh
 file, a transform, a Blinn-Phong material), a background colour, and an
-optional turntable animation. See scenes/README.md for every key.
+optional turntable animation. See docs/scenes.md for every key.
 """
 from __future__ import annotations
 

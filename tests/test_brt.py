@@ -165,7 +165,7 @@ def test_traversal_matches_brute_force(ctx, small_display):
 
 # Measured on llvmpipe (test-small: 16 views of 256x192, 384x288 panel, frame 0), share of
 # panel subpixels within 2/255 of ECVIR's and panel PSNR: knot 99.9988 % (4 of 331,776
-# beyond), 61.5 dB; deep 99.9979 %, 52.3 dB (the README's BRT section has every shipped
+# beyond), 61.5 dB; deep 99.9979 %, 52.3 dB (docs/how-it-works.md's BRT section has every shipped
 # scene). Differences are pixels whose centre falls on a silhouette, where the
 # rasterizer's coverage rule and the float32 ray test can pick different sides.
 PANEL_WITHIN_2 = 0.9995      # share of subpixels within 2/255 of ECVIR

@@ -5,7 +5,7 @@ true motion; a method that adds temporal noise flickers more.
 Bound: the issue's target, HRT within 1.2x of ECVIR, for the mean over views and for
 the worst view. Measured here (knot, 8 views of 64x48, 1 degree per frame, llvmpipe):
 HRT 1.03x mean and 1.08x worst view; DIBR 1.015x and 1.05x. Larger sizes and the other
-scenes: tools/failure_sweeps (README, Reliability)."""
+scenes: tools/failure_sweeps (docs/reliability.md)."""
 import math
 from dataclasses import replace
 
