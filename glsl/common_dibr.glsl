@@ -9,9 +9,7 @@ uniform sampler2DArray ref_color;   // the M shaded reference views (RGBA8, one 
 uniform vec3 background;
 
 float dibr_ref_z(ivec3 at, out bool drawn) {
-    float d = texelFetch(ref_depth, at, 0).r;
-    drawn = d > 0.0;
-    return drawn ? linear_depth(d, near_plane, far_plane) : far_plane;
+    return depth_texel_z(texelFetch(ref_depth, at, 0).r, near_plane, far_plane, drawn);
 }
 
 vec3 dibr_color(int view, ivec2 px) {

@@ -50,3 +50,9 @@ float attribute_z(uvec4 a) { return uintBitsToFloat(a.w); }   // 0: nothing draw
 float linear_depth(float d, float near, float far) {
     return near * far / (d * (far - near) + near);
 }
+
+// The same for a depth-buffer texel: far where nothing was drawn (d = 0), and whether it was.
+float depth_texel_z(float d, float near, float far, out bool drawn) {
+    drawn = d > 0.0;
+    return drawn ? linear_depth(d, near, far) : far;
+}

@@ -27,9 +27,7 @@ uniform int ref_view[N_REFS];      // camera index of each reference
 uniform float px_per_unit;         // W / w_zpp
 
 float ref_z(ivec3 at, out bool drawn) {
-    float d = texelFetch(ref_depth, at, 0).r;
-    drawn = d > 0.0;
-    return drawn ? linear_depth(d, near_plane, far_plane) : far_plane;
+    return depth_texel_z(texelFetch(ref_depth, at, 0).r, near_plane, far_plane, drawn);
 }
 
 void main() {
