@@ -198,6 +198,11 @@ class Renderer:
             self._methods[method] = REGISTRY[method](self)
         return self._methods[method]
 
+    def panel_framebuffer(self):
+        """The offscreen framebuffer of the panel's size that panel() renders into (for
+        timing render_to without a readback)."""
+        return self._panel_target()
+
     def _panel_target(self):
         if self._panel_fbo is None:
             rb = self.ctx.renderbuffer(self.display.size, components=4)

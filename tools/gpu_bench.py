@@ -32,7 +32,7 @@ TABLE3_SCENES = ("knot", "bumpy", "city", "spheres", "deep", "materials")
 
 
 def bench_one(r, method: str, frames: int) -> dict:
-    fbo = r._panel_target()
+    fbo = r.panel_framebuffer()
     for _ in range(2):                      # compile, allocate, first-touch
         r.render_to(fbo, 0, method)
     stage_ms: dict[str, list] = {}

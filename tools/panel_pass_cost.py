@@ -47,7 +47,7 @@ def measure(scene, display, rig: dict, rounds: int) -> dict:
             panels = {}
             for path in ("fused", "two-pass"):   # warm-up: compile, allocate
                 r.set_panel_pass(path)
-                r.render_to(r._panel_target(), 0, method)
+                r.render_to(r.panel_framebuffer(), 0, method)
             for _ in range(rounds):
                 for path in ("fused", "two-pass"):
                     r.set_panel_pass(path)
