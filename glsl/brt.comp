@@ -17,12 +17,8 @@ layout(local_size_x = WG_X, local_size_y = WG_Y, local_size_z = 1) in;
 #endif
 
 #include "common_bvh.glsl"
-
-struct Material {
-    vec4 kd;
-    vec4 ks;              // w: shininess
-};
-layout(std430, binding = BRT_MATERIAL_BUFFER) readonly buffer Materials { Material materials[]; };  // per object
+#include "common_materials.glsl"
+#include "common_hit_surface.glsl"
 
 uniform vec3 background;
 uniform ivec2 view_size;
@@ -32,11 +28,15 @@ uniform ivec3 origin;     // first invocation of this dispatch (work is split in
 vec3 shade_pixel(int n, ivec2 px) {
     vec3 eye = view_eye(n);
     // direction to the pixel centre's point at view depth 1: t is the view depth
-    vec3 d = view_point(vec3(0.0), n, vec2(px) + 0.5, vec2(view_size), 1.0);
+    vec2 centre = vec2(px) + 0.5;
+    vec3 d = view_point(vec3(0.0), n, centre, vec2(view_size), 1.0);
     Hit hit = trace(eye, d);
     if (hit.tri < 0) return background;
-    Material mat = materials[floatBitsToInt(normal_at(3 * hit.tri).w)];
-    return blinn_phong(eye + d * hit.t, hit_normal(hit), eye, mat.kd.rgb, mat.ks.rgb, mat.ks.w);
+    int m = hit_material(hit);
+    vec3 tex = hit_texture_color(hit, m, eye, d, view_point(vec3(0.0), n, centre + vec2(1.0, 0.0), vec2(view_size), 1.0),
+                                 view_point(vec3(0.0), n, centre + vec2(0.0, 1.0), vec2(view_size), 1.0)).rgb;
+    return blinn_phong(eye + d * hit.t, hit_normal(hit), eye, materials[m].diffuse.rgb * tex,
+                       materials[m].specular.rgb, materials[m].specular.a);
 }
 
 #if BRT_MODE == BRT_PANEL

@@ -6,10 +6,10 @@
 // (common_bvh.glsl), as a rasterizer of that view would see it. One invocation per listed
 // pixel, dispatched indirectly with holefill's count, so the cost follows their number.
 // The sample goes into the attribute array's layers past the references, at the pixel's
-// list slot (which its link holds), so shading reads it like any other sample. The BVH
-// has no texture coordinates: a textured surface takes its texture colour from the
-// nearest reference that sees the hit point (same depth within RESAMPLE_SAME_SURFACE),
-// else the texture's mean colour.
+// list slot (which its link holds), so shading reads it like any other sample. A textured
+// surface takes its texture colour as the rasterizer would sample it (common_hit_surface.glsl);
+// on a texture past the ones the BVH binds, from the nearest reference that sees the hit
+// point (same depth within RESAMPLE_SAME_SURFACE), else the texture's mean colour.
 layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 
 #include "common_camera.glsl"
@@ -18,6 +18,7 @@ layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 #include "common_trace.glsl"
 #include "common_bvh.glsl"
 #include "common_materials.glsl"
+#include "common_hit_surface.glsl"
 
 layout(r32ui, binding = KEY_IMAGE) uniform coherent uimage2DArray dense_keys;
 layout(r32ui, binding = LINK_IMAGE) uniform coherent uimage2DArray dense_links;
@@ -27,7 +28,6 @@ uniform int ref_view[N_REFS];              // camera index of each reference
 uniform float px_per_unit;                 // W / w_zpp
 // dispatch: x = workgroups of this pass, y = z = 1, w = pixels listed (may pass the capacity)
 layout(std430, binding = TRACE_LIST_BUFFER) readonly buffer TraceList { uvec4 dispatch; uvec2 entries[]; };
-layout(std430, binding = SLOT_MATERIAL_BUFFER) readonly buffer SlotMaterials { int slot_material[]; };
 uniform ivec2 view_size;
 
 // The texture colour the nearest reference that sees the point at view depth z of pixel
@@ -58,12 +58,17 @@ void main() {
     ivec2 px = ivec2(int(e.y & 0xFFFFu), int(e.y >> 16));
     vec3 eye = view_eye(view);
     // direction to the pixel centre's point at view depth 1: t is the view depth
-    vec3 d = view_point(vec3(0.0), view, vec2(px) + 0.5, vec2(view_size), 1.0);
+    vec2 centre = vec2(px) + 0.5;
+    vec3 d = view_point(vec3(0.0), view, centre, vec2(view_size), 1.0);
     Hit hit = trace(eye, d);
     uint key = UNPROVEN_KEY;   // nothing hit: the background (decodes as such)
     if (hit.tri >= 0) {
-        int material = slot_material[hit.tri];
-        vec3 tex = texture_color_from_references(view, px, hit.t, materials[material].texture_mean.rgb);
+        int material = hit_material(hit);
+        vec4 sampled = hit_texture_color(hit, material, eye, d,
+                                         view_point(vec3(0.0), view, centre + vec2(1.0, 0.0), vec2(view_size), 1.0),
+                                         view_point(vec3(0.0), view, centre + vec2(0.0, 1.0), vec2(view_size), 1.0));
+        vec3 tex = sampled.a > 0.0 ? sampled.rgb
+                 : texture_color_from_references(view, px, hit.t, materials[material].texture_mean.rgb);
         imageStore(traced_attributes, traced_sample_at(uint(i), ref_size),
                    encode_attributes(hit_normal(hit), tex, material, hit.t));
         key = make_key(depth_bin(hit.t, near_plane, far_plane), 0u, X_MASK);

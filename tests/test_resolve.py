@@ -57,6 +57,22 @@ def test_traced_pixels_are_exact(deep_run):
     assert np.mean(diff[traced] <= 2) >= 0.99, np.mean(diff[traced] <= 2)
 
 
+def test_traced_textured_pixels_sample_the_texture(ctx, small_display):
+    """On a textured part a traced pixel samples the texture as the rasterizer does (its
+    texture coordinates and mip level; glsl/common_hit_surface.glsl), not a reference's
+    colour or the texture's mean. (Measured on the shipped materials scene: 99.8 % of
+    3,923 traced pixels within 2/255 of ECVIR; with the texture's mean colour the traced
+    floor showed flat grey where ECVIR shows its checker.)"""
+    scene = load_scene(SCENES / "materials.toml")
+    with Renderer(scene, small_display, ctx=ctx, free_space=True, **RIG) as r:
+        truth = r.views(0, method="ecvir")
+        views = r.views(0)
+        traced = traced_mask(r)
+    diff = np.abs(views.astype(int) - truth).max(-1)
+    assert traced.sum() > 1000
+    assert np.mean(diff[traced] <= 2) >= 0.99, np.mean(diff[traced] <= 2)
+
+
 def test_trace_beats_the_row_fill_and_dibr(deep_run):
     truth = deep_run["truth"]
     new = [v for v in range(truth.shape[0]) if v not in deep_run["refs"]]

@@ -22,7 +22,7 @@ class BRT(Method):
 
         def build():
             with r.timer.stage("bvh"):
-                return SceneBVH(r.ctx, r.scene, r.geometry.meshes)
+                return SceneBVH(r.ctx, r.scene, r.geometry)
         return r.stage("brt_bvh", (), build)
 
     def tracer(self, mode: str) -> RayTracer:

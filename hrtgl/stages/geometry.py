@@ -46,10 +46,11 @@ class SceneGeometry:
         self.textured = any(b is not None for b in self._uv_buffers)
         # the scene's material table: each distinct (material, texture) once, in draw order
         # (the G-buffer stores an index into it; glsl/common_materials.glsl reads it). A
-        # textured entry also holds its texture's mean colour (traced samples that no
-        # reference sees take it: the BVH has no texture coordinates; stages/resolve.py).
+        # textured entry also holds its texture's mean colour and its index in
+        # self.texture_keys (-1 where untextured), for traced hits (glsl/common_hit_surface.glsl).
         self._material_index: dict = {}
-        means = []
+        self.texture_keys: list[tuple[int, int]] = []   # (object, texture of its mesh), record order
+        means, slots = [], []
         for i, (obj, parts) in enumerate(zip(scene.objects, self._parts)):
             for key in [self._material_key(i, obj, p) for p in parts] or [(obj.material, None)]:
                 if key not in self._material_index:
@@ -57,9 +58,12 @@ class SceneGeometry:
                     tex = key[1]
                     image = self.meshes[tex[0]].textures[tex[1]] if tex is not None else None
                     means.append(image[..., :3].reshape(-1, 3).mean(0) / 255.0 if image is not None else (1, 1, 1))
+                    slots.append(len(self.texture_keys) if tex is not None else -1)
+                    if tex is not None:
+                        self.texture_keys.append(tex)
         self.material_records = np.array(
-            [[*m.diffuse, 0.0, *m.specular, m.shininess, *mean, 0.0]
-             for (m, _), mean in zip(self._material_index, means)], dtype=np.float32)
+            [[*m.diffuse, 0.0, *m.specular, m.shininess, *mean, slot]
+             for (m, _), mean, slot in zip(self._material_index, means, slots)], dtype=np.float32)
         self.material_buffer = ctx.buffer(self.material_records.tobytes())
 
     @property
@@ -170,6 +174,24 @@ class SceneGeometry:
                 in_part = sel & (triangles >= part.first) & (triangles < part.first + part.count)
                 out[in_part] = self._material_index[self._material_key(i, obj, part)]
         return out
+
+    def triangle_uvs(self, objects: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+        """(K, 3, 2) float32: the texture coordinates of the three vertices of triangle
+        ``triangles[k]`` of object ``objects[k]``, as the textured G-buffer pass reads them
+        (0 for objects drawn without a texture)."""
+        objects = np.asarray(objects)
+        triangles = np.asarray(triangles)
+        out = np.zeros((len(objects), 3, 2), dtype=np.float32)
+        for i, (mesh, uvb) in enumerate(zip(self.meshes, self._uv_buffers)):
+            sel = objects == i
+            if uvb is not None and sel.any():
+                out[sel] = np.asarray(mesh.uvs, np.float32)[mesh.indices[triangles[sel]]]
+        return out
+
+    def texture(self, k: int):
+        """The moderngl texture of ``self.texture_keys[k]``."""
+        obj, tex = self.texture_keys[k]
+        return self._textures[obj][tex]
 
     def _set_material(self, prog, mat, index: int) -> None:
         """A material as uniforms (ECVIR's forward pass) and as its table index (G-buffers)."""

@@ -24,7 +24,7 @@ import math
 import numpy as np
 
 from .. import gl
-from .common import (ATTRIBUTE_IMAGE, MATERIAL_BUFFER, KEY_IMAGE, LINK_IMAGE, RESOLVE_WG, SLOT_MATERIAL_BUFFER, TRACE_LIST_BUFFER,
+from .common import (ATTRIBUTE_IMAGE, KEY_IMAGE, LINK_IMAGE, RESOLVE_WG, TRACE_LIST_BUFFER,
                      UNIT_REF_ATTRIBUTES, UNIT_REF_DEPTH, barrier, defines, set_camera, set_uniform)
 
 LIST_HEADER = 16   # uvec4: workgroups x, y, z of resolve.comp, pixels listed
@@ -85,9 +85,6 @@ class TraceResolve:
                                                             **layout.defines(), **trace_list.defines()))
         for prog in (self.prog, self.edges):
             set_uniform(prog, "ref_view", np.asarray(cams.rig.ref_views, dtype=np.int32))
-        materials = geometry.triangle_materials(bvh.slot_object, bvh.slot_triangle)
-        self.slot_materials = ctx.buffer(materials.astype(np.int32).tobytes())
-        self.materials = geometry.material_buffer   # (the geometry's: not released here)
 
     def list_edges(self, gbuffers, dense, cams) -> None:
         """edges.comp: list the silhouette pixels (after the hole fill listed the holes)."""
@@ -104,7 +101,7 @@ class TraceResolve:
 
     def run(self, gbuffers, dense, cams, frame: int) -> None:
         self.bvh.set_frame(frame)
-        self.bvh.bind()
+        self.bvh.bind(self.prog)
         set_camera(self.prog, cams)
         set_uniform(self.prog, "view_size", tuple(int(v) for v in cams.rig.view_size))
         set_uniform(self.prog, "px_per_unit", float(cams.rig.view_size[0] / cams.zpp_width))
@@ -114,8 +111,6 @@ class TraceResolve:
         dense.links.bind_to_image(LINK_IMAGE, read=True, write=True)   # a traced pixel's link: its slot
         gbuffers.attributes.bind_to_image(ATTRIBUTE_IMAGE, read=False, write=True)
         dense.trace_list.bind()
-        self.slot_materials.bind_to_storage_buffer(SLOT_MATERIAL_BUFFER)
-        self.materials.bind_to_storage_buffer(MATERIAL_BUFFER)
         barrier(self.ctx, "command", "storage", "image")
         self.prog.run_indirect(dense.trace_list.buffer, offset=0)
         barrier(self.ctx, "image", "texture")
@@ -130,5 +125,4 @@ class TraceResolve:
         if self.prog is not None:
             self.programs.put(self.prog)
             self.programs.put(self.edges)
-            self.slot_materials.release()
             self.prog = None

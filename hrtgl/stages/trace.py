@@ -14,13 +14,13 @@ import numpy as np
 from .. import bvh as bvh_mod
 from ..errors import HrtglError
 from ..gl import release_framebuffer
-from .common import defines, set_camera, set_lights, set_uniform
+from .common import (HIT_TEXTURE_LIMIT, MATERIAL_BUFFER, SLOT_MATERIAL_BUFFER, SLOT_UV_BUFFER, UNIT_HIT_TEXTURES,
+                     defines, set_camera, set_lights, set_uniform)
 
 # shader storage bindings, clear of common.py's (0..5, with room for more)
 BVH_NODE_BUFFER = 8
 BVH_TRIANGLE_BUFFER = 9
 BVH_NORMAL_BUFFER = 10
-BRT_MATERIAL_BUFFER = 11
 BRT_GROUP_BUFFER = 12
 BRT_RAY_BUFFER = 13
 BRT_HIT_BUFFER = 14
@@ -47,12 +47,17 @@ class SceneBVH:
     """The scene's BVHs on the GPU, one per motion group, built once per scene: each
     group's triangles are put through their objects' model matrices (in float64), so a
     frame only changes the group transforms (the turntable). Storage buffers: nodes,
-    triangles (v0, e1, e2) and per-triangle vertex normals (n0.w: the object index, for
-    the materials); plus the per-object materials and the per-frame group records."""
+    triangles (v0, e1, e2), per-triangle vertex normals (n0.w: the object index) and the
+    per-frame group records; and what the hits are made of (glsl/common_hit_surface.glsl):
+    each slot's material-table index and texture coordinates, the geometry's material
+    table and its first HIT_TEXTURE_LIMIT textures (traced hits on later ones get no
+    texture colour from here)."""
 
-    def __init__(self, ctx, scene, meshes):
+    def __init__(self, ctx, scene, geometry):
         self.ctx = ctx
         self.scene = scene
+        self.geometry = geometry
+        meshes = geometry.meshes
         self.groups = motion_groups(scene)
         node_parts, tri_parts, normal_parts = [], [], []
         self.roots, self.slot_object, self.slot_triangle = [], [], []
@@ -110,21 +115,21 @@ class SceneBVH:
                 raise HrtglError(f"scene '{scene.name}': BRT's BVH {name} need {arr.nbytes / 2**20:.0f} MiB, over "
                                  f"this GL's {limit / 2**20:.0f} MiB storage-block limit ({slots} triangles; "
                                  f"at most about {limit // 48} triangles)")
-        materials = np.zeros((len(scene.objects), 8), dtype=np.float32)
-        for i, obj in enumerate(scene.objects):
-            materials[i, 0:3] = obj.material.diffuse
-            materials[i, 4:7] = obj.material.specular
-            materials[i, 7] = obj.material.shininess
         self.nodes = ctx.buffer(arrays["nodes"].tobytes())
         self.triangles = ctx.buffer(arrays["triangles"].tobytes())
         self.normals = ctx.buffer(arrays["normals"].tobytes())
-        self.materials = ctx.buffer(materials.tobytes())
+        slot_materials = geometry.triangle_materials(self.slot_object, self.slot_triangle)
+        self.slot_materials = ctx.buffer(slot_materials.astype(np.int32).tobytes())
+        units = int(ctx.info.get("GL_MAX_COMPUTE_TEXTURE_IMAGE_UNITS", 16)) - UNIT_HIT_TEXTURES
+        self.hit_textures = max(0, min(len(geometry.texture_keys), HIT_TEXTURE_LIMIT, units))
+        self.slot_uvs = (ctx.buffer(geometry.triangle_uvs(self.slot_object, self.slot_triangle).tobytes())
+                         if self.hit_textures else None)
         self.group_buffer = ctx.buffer(reserve=len(self.groups) * GROUP_FLOATS * 4)
         self.frame = None
 
     def defines(self) -> dict:
         return {"BVH_NODE_BUFFER": BVH_NODE_BUFFER, "BVH_TRIANGLE_BUFFER": BVH_TRIANGLE_BUFFER,
-                "BVH_NORMAL_BUFFER": BVH_NORMAL_BUFFER, "BRT_MATERIAL_BUFFER": BRT_MATERIAL_BUFFER,
+                "BVH_NORMAL_BUFFER": BVH_NORMAL_BUFFER, "HIT_TEXTURES": self.hit_textures,
                 "BRT_GROUP_BUFFER": BRT_GROUP_BUFFER, "BRT_RAY_BUFFER": BRT_RAY_BUFFER,
                 "BRT_HIT_BUFFER": BRT_HIT_BUFFER, "BRT_IMAGE": BRT_IMAGE,
                 "BRT_PANEL": MODES["panel"], "BRT_VIEWS": MODES["views"], "BRT_RAYS": MODES["rays"],
@@ -160,15 +165,23 @@ class SceneBVH:
             self.group_buffer.write(self.group_records(frame).tobytes())
             self.frame = frame
 
-    def bind(self) -> None:
+    def bind(self, prog) -> None:
+        """Bind the buffers and the hit textures for ``prog`` (a program of this BVH's defines)."""
         self.nodes.bind_to_storage_buffer(BVH_NODE_BUFFER)
         self.triangles.bind_to_storage_buffer(BVH_TRIANGLE_BUFFER)
         self.normals.bind_to_storage_buffer(BVH_NORMAL_BUFFER)
-        self.materials.bind_to_storage_buffer(BRT_MATERIAL_BUFFER)
         self.group_buffer.bind_to_storage_buffer(BRT_GROUP_BUFFER)
+        self.slot_materials.bind_to_storage_buffer(SLOT_MATERIAL_BUFFER)
+        self.geometry.material_buffer.bind_to_storage_buffer(MATERIAL_BUFFER)
+        if self.hit_textures:
+            self.slot_uvs.bind_to_storage_buffer(SLOT_UV_BUFFER)
+            units = [UNIT_HIT_TEXTURES + k for k in range(self.hit_textures)]
+            for k, unit in enumerate(units):
+                self.geometry.texture(k).use(unit)
+            set_uniform(prog, "hit_textures", units if len(units) > 1 else units[0])
 
     def release(self):
-        for name in ("nodes", "triangles", "normals", "materials", "group_buffer"):
+        for name in ("nodes", "triangles", "normals", "group_buffer", "slot_materials", "slot_uvs"):
             buf = getattr(self, name, None)
             if buf is not None:
                 buf.release()
@@ -197,7 +210,7 @@ class RayTracer:
             self.image = ctx.texture_array((size[0], size[1], layers), 4, dtype="f1")
 
     def _common(self, scene, cams) -> None:
-        self.bvh.bind()
+        self.bvh.bind(self.prog)
         set_camera(self.prog, cams)
         set_lights(self.prog, scene)
         set_uniform(self.prog, "background", tuple(float(c) for c in scene.background))
@@ -245,7 +258,7 @@ class RayTracer:
         ray_buf = self.ctx.buffer(rays.tobytes())
         hit_buf = self.ctx.buffer(reserve=k * 16)
         try:
-            self.bvh.bind()
+            self.bvh.bind(self.prog)
             ray_buf.bind_to_storage_buffer(BRT_RAY_BUFFER)
             hit_buf.bind_to_storage_buffer(BRT_HIT_BUFFER)
             set_uniform(self.prog, "near_plane", float(t_min))

@@ -1,0 +1,58 @@
+// What a traced hit's surface is made of (resolve.comp: HRT's traced pixels; brt.comp):
+// its record in the scene's material table (common_materials.glsl), the one the G-buffer
+// pass would write for that triangle, and on a textured part its texture colour, sampled
+// as the rasterizer samples it: the texture coordinates interpolated across the triangle
+// like any vertex attribute, and the mip level from their derivatives across the pixel,
+// taken from the rays of the neighbouring pixels where they meet the triangle's plane
+// (ray differentials; the rasterizer differences its 2x2 pixel quads instead).
+// Buffers and textures: hrtgl/stages/trace.py (SceneBVH). Needs common_bvh.glsl and
+// common_materials.glsl.
+
+layout(std430, binding = SLOT_MATERIAL_BUFFER) readonly buffer SlotMaterials { int slot_material[]; };
+#if HIT_TEXTURES > 0
+layout(std430, binding = SLOT_UV_BUFFER) readonly buffer SlotUVs { vec2 slot_uv[]; };   // 3 per slot
+uniform sampler2D hit_textures[HIT_TEXTURES];
+#endif
+
+int hit_material(Hit hit) { return slot_material[hit.tri]; }
+
+// The barycentric weights (of vertices 1 and 2) where the ray o + t d (group space) meets
+// the plane of triangle slot; (0, 0) for a ray parallel to it.
+vec2 plane_barycentrics(int slot, vec3 o, vec3 d) {
+    vec3 v0 = triangle(3 * slot).xyz;
+    vec3 e1 = triangle(3 * slot + 1).xyz;
+    vec3 e2 = triangle(3 * slot + 2).xyz;
+    vec3 pv = cross(d, e2);
+    float det = dot(e1, pv);
+    if (det == 0.0) return vec2(0.0);
+    vec3 tv = o - v0;
+    return vec2(dot(tv, pv), dot(d, cross(tv, e1))) / det;
+}
+
+// The diffuse texture colour of a hit of the ray o + t d (world space); d_dx, d_dy: the
+// rays of the pixels one to the right and one up. a = 0 where the hit's material has no
+// texture here (untextured, or past the HIT_TEXTURES the stage binds): rgb is then 1.
+vec4 hit_texture_color(Hit hit, int material, vec3 o, vec3 d, vec3 d_dx, vec3 d_dy) {
+#if HIT_TEXTURES > 0
+    int k = int(materials[material].texture_mean.w);
+    if (k < 0 || k >= HIT_TEXTURES) return vec4(1.0, 1.0, 1.0, 0.0);
+    mat4 m = groups[hit.group].to_group;
+    vec3 og = (m * vec4(o, 1.0)).xyz;
+    vec2 uv1 = slot_uv[3 * hit.tri + 1], uv2 = slot_uv[3 * hit.tri + 2];
+    vec2 uv0 = slot_uv[3 * hit.tri];
+    vec2 b = hit.uv;
+    vec2 bx = plane_barycentrics(hit.tri, og, mat3(m) * d_dx);
+    vec2 by = plane_barycentrics(hit.tri, og, mat3(m) * d_dy);
+    vec2 uv = uv0 + b.x * (uv1 - uv0) + b.y * (uv2 - uv0);
+    mat2 duv = mat2(uv1 - uv0, uv2 - uv0);
+    vec2 ddx = duv * (bx - b), ddy = duv * (by - b);
+    vec3 c = vec3(1.0);
+    // a sampler array takes only dynamically uniform indices: the loop counter is one
+    for (int i = 0; i < HIT_TEXTURES; ++i) {
+        if (i == k) c = textureGrad(hit_textures[i], uv, ddx, ddy).rgb;
+    }
+    return vec4(c, 1.0);
+#else
+    return vec4(1.0, 1.0, 1.0, 0.0);
+#endif
+}
