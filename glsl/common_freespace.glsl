@@ -6,14 +6,15 @@
 //
 // A point at view depth z on the ray of target pixel centre X projects into reference r
 // at u(z) = X - D + D * d_h / z (target-pixel units, D = (x_target - x_ref) * W / w_zpp),
-// so the ray is the row segment from u(inf) = X - D to u(z_lo), z_lo being the nearest
-// depth reference r sees in that row (anything nearer is free). Column by column, the
+// so the ray is the row segment from u(far_depth) to u(z_lo), z_lo being the nearest
+// depth reference r sees in that row (anything nearer is free) and far_depth a bound
+// of the scene's depth (anything farther is empty). Column by column, the
 // reference must not see a surface nearer than the ray's nearest point in the column
 // (one that crosses the column's stretch of the ray passes within a pixel of it: the
 // target sees it beside this pixel, not here; a silhouette, not an occluder).
 // A per-row, per-block minimum of the references' depth (depthbounds.comp) skips the
 // blocks that are all farther. A ray leaving the reference's frame is not proven.
-// Needs: common_camera.glsl, common_gbuffer.glsl, ref_depth, ref_view, px_per_unit and
+// Needs: common_camera.glsl, common_gbuffer.glsl, ref_depth, ref_view, px_per_unit, far_depth and
 // the bounds buffer.
 
 layout(std430, binding = BOUNDS_BUFFER) readonly buffer Bounds { float bounds[]; };  // [(ref * VIEW_H + y) * BOUNDS_STRIDE]: row min, row max, block mins
@@ -66,8 +67,10 @@ bool background_seen(int v, int x, int y) {
     int base = (r0 * VIEW_H + y) * BOUNDS_STRIDE;
     float z_lo = bounds[base];                              // nearer than this: free in r0
     float t_hi = z_lo >= FREE_INF ? 0.0 : zero_parallax / z_lo;
-    // farther than any surface the reference sees in this row: assumed empty
-    float t_lo = z_lo >= FREE_INF ? 0.0 : zero_parallax / bounds[base + 1];
+    // farther than every surface of the scene: empty. (Not the farthest surface this
+    // reference sees in the row: the far inside of a ring, seen through it by the target
+    // alone, lies beyond that.)
+    float t_lo = z_lo >= FREE_INF ? 0.0 : zero_parallax / far_depth;
     int c0 = int(floor(u_inf + D * t_lo + g));
     int c1 = int(floor(u_inf + D * t_hi + g));
     int step = c1 >= c0 ? 1 : -1;

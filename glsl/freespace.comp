@@ -18,6 +18,7 @@ layout(std430, binding = REF_OF_RANK_BUFFER) readonly buffer RefOfRank { uint re
 uniform sampler2DArray ref_depth;
 uniform int ref_view[N_REFS];      // camera index of each reference
 uniform float px_per_unit;         // W / w_zpp
+uniform float far_depth;           // no surface is farther (hrtgl/stages/geometry.py farthest_depth)
 
 #include "common_freespace.glsl"
 

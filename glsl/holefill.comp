@@ -65,6 +65,25 @@ uint make_link(int offset, float t) {
     return (uint(offset) << 16) | uint(clamp(round(t * 65535.0), 1.0, 65534.0));
 }
 
+// A stretched surface: one the target sees at a more grazing angle than its reference
+// did (the side of a box turning towards it) covers more target pixels than it had
+// reference pixels, so its samples land several pixels apart, and between them the
+// samples of whatever the reference saw beside it, farther off, show through. Two
+// samples of one reference that were neighbours in its row, one surface (CRACK_SURFACE),
+// landing x1 < x2 apart: every pixel between them lies on that surface, so a sample
+// there that is behind it is wrong. Such pixels are traced (RESOLVE_TRACE) or take the
+// surface interpolated between the two (Eq. 5), like a hole. (is_crack does the same
+// for gaps of up to 2 pixels, on the nearest reference's samples as they land.)
+bool behind(uint k, uint of) {
+    return k != EMPTY_KEY && int(key_depth(k)) > int(key_depth(of)) + SAME_SURFACE_BINS;
+}
+
+bool one_stretch(uint a, uint b) {
+    return key_depth(a) != DEPTH_MAX && key_depth(b) != DEPTH_MAX && key_ref(a) == key_ref(b)
+        && abs(int(key_x(a)) - int(key_x(b))) == 1
+        && abs(int(key_depth(a)) - int(key_depth(b))) <= CRACK_SURFACE_BINS;
+}
+
 uint load_key(int x, int y, int v, inout bool unproven) {
     uint key = imageLoad(dense_keys, ivec3(x, y, v)).r;
     if (key == UNPROVEN_KEY) {
@@ -118,12 +137,31 @@ void fill_run(int y, int v, int start, int end, int left, int right) {
     }
 }
 
+void close_stretch(int y, int v, int x1, int x2, uint k1, uint k2) {
+    uint far_end = key_depth(k1) >= key_depth(k2) ? k1 : k2;
+    for (int x = x1 + 1; x < x2; ++x) {
+        if (!behind(imageLoad(dense_keys, ivec3(x, y, v)).r, far_end)) continue;
+#if RESOLVE_MODE == RESOLVE_TRACE
+        if (list_for_trace(x, y, v)) {
+            listed_in_row += 1u;
+            imageStore(dense_keys, ivec3(x, y, v), uvec4(EMPTY_KEY));
+            imageStore(dense_links, ivec3(x, y, v), uvec4(0u));
+            continue;
+        }
+#endif
+        imageStore(dense_keys, ivec3(x, y, v), uvec4(k1));
+        imageStore(dense_links, ivec3(x, y, v), uvec4(make_link(x2 - x, float(x - x1) / float(x2 - x1))));
+    }
+}
+
 void main() {
     int row = int(gl_GlobalInvocationID.x);
     if (row >= VIEW_H * N_VIEWS) return;
     int y = row % VIEW_H;
     int v = row / VIEW_H;
     int left = -1;
+    uint anchor = EMPTY_KEY;   // the last sample of a surface that may be stretched (close_stretch)
+    int anchor_x = -1;
     uint holes_here = 0u;
     // the nearest reference's keys at x - 2 .. x + 2, as reproject.comp and
     // freespace.comp left them (an unproven background sample counts as empty)
@@ -152,6 +190,13 @@ void main() {
             bool seen = as_near(before2, d) || as_near(before1, d) || as_near(after1, d) || as_near(after2, d);
             key = seen ? here : other;
         }
+#if RESOLVE_MODE == RESOLVE_TRACE
+        // a sample of a reference farther than the bracketing pair fills a pixel both of
+        // them left empty: what it saw lies in their shared disocclusion, where the target
+        // may see something in front of it that none of them saw (the far side of an
+        // object between two others): traced instead
+        if (key != here && key != EMPTY_KEY && ranked_rank(ranked) >= 2u) key = EMPTY_KEY;
+#endif
         if (key != here) imageStore(dense_keys, ivec3(x, y, v), uvec4(key));
         before2 = before1;
         before1 = here;
@@ -161,6 +206,12 @@ void main() {
             if (x - left > 1) fill_run(y, v, left + 1, x, left, x);
             if (raw != 0u) imageStore(dense_links, ivec3(x, y, v), uvec4(0u));
             left = x;
+            if (anchor_x >= 0 && x - anchor_x > 1 && one_stretch(anchor, key)) close_stretch(y, v, anchor_x, x, anchor, key);
+            // a sample behind the anchor does not replace it: it may be what shows through
+            if (anchor_x < 0 || !behind(key, anchor) || x - anchor_x > STRETCH_MAX) {
+                anchor = key;
+                anchor_x = x;
+            }
         } else {
             holes_here += 1u;
         }

@@ -58,7 +58,7 @@ def background_seen_model(z, cams, rig):
     rz = np.where(np.isfinite(z), z, np.inf).astype(np.float32)
     rz = np.where(np.isfinite(rz), rz, inf)
     row_min = rz.min(axis=2)
-    row_max = np.where(rz < inf, rz, 0).max(axis=2)
+    far_depth = f(cams.camera.far)   # DenseViews.run without a far_depth: the far plane
     blocks = [rz[:, :, b:b + BOUNDS_BLOCK].min(axis=2) for b in range(0, rw, BOUNDS_BLOCK)]
     dh, g = f(rig.zero_parallax), f(cams.guard)
     ppu = f(rig.view_size[0] / cams.zpp_width)
@@ -95,7 +95,7 @@ def background_seen_model(z, cams, rig):
                 return bool(rz[r0, y, c] >= inf)
         z_lo = row_min[r0, y]
         t_hi = f(0) if z_lo >= inf else dh / z_lo
-        t_lo = f(0) if z_lo >= inf else dh / row_max[r0, y]
+        t_lo = f(0) if z_lo >= inf else dh / far_depth
         c0, c1 = int(np.floor(u_inf + D * t_lo + g)), int(np.floor(u_inf + D * t_hi + g))
         step = 1 if c1 >= c0 else -1
         c = c0
@@ -133,10 +133,12 @@ def numpy_dense(z, cams, lay, fill, free_space=False, warp_refs=None):
     first; the other one where the nearer left nothing or saw only something farther
     with nothing as near within 2 pixels; the farther references (nearest first) only
     where the bracketing pair left no sample; background samples only where the
-    free-space test proves them; then the row fill."""
+    free-space test proves them; then the row fill; then, between two samples of one
+    reference that were neighbours in its row and land apart (a stretched surface), the
+    samples behind that surface take it, interpolated."""
     from hrtgl.cameras import bracketing_refs
     from hrtgl.stages.dense import same_surface_bins
-    from hrtgl.stages.common import CRACK_SURFACE, SAME_SURFACE
+    from hrtgl.stages.common import CRACK_SURFACE, SAME_SURFACE, STRETCH_MAX
     tol = same_surface_bins(lay, cams.camera.near, cams.camera.far, SAME_SURFACE)
     crack_tol = same_surface_bins(lay, cams.camera.near, cams.camera.far, CRACK_SURFACE)
     rig = cams.rig
@@ -230,6 +232,15 @@ def numpy_dense(z, cams, lay, fill, free_space=False, warp_refs=None):
     numpy_dense.cracks = int(np.count_nonzero((primary != EMPTY_KEY) & (keys == EMPTY_KEY)))
     links = np.zeros((n, h, w), np.uint64)
     out = keys.copy()
+    numpy_dense.stretched = 0
+
+    def behind(k, of):
+        return k != EMPTY_KEY and depth_of(k) > depth_of(of) + tol
+
+    def stretch(a, b):   # neighbours in one reference's row, one surface
+        (da, ra, xa), (db, rb, xb) = (tuple(int(c) for c in lay.unpack(k)) for k in (a, b))
+        return (da != lay.depth_max and db != lay.depth_max and ra == rb and abs(xa - xb) == 1
+                and abs(da - db) <= crack_tol)
     for v in range(n):
         for y in range(h):
             row = keys[v, y]
@@ -260,6 +271,20 @@ def numpy_dense(z, cams, lay, fill, free_space=False, warp_refs=None):
                     out[v, y, x] = (kl if bl else kr) if (bl or br) else (kl if dl_ >= dr_ else kr)
                 else:
                     out[v, y, x] = kl if (x - left) <= (right - x) else kr
+            # stretched surfaces (holefill.comp close_stretch), on the row as filled
+            anchor, ax = EMPTY_KEY, -1
+            for x in valid:
+                k = row[x]
+                if ax >= 0 and x - ax > 1 and stretch(anchor, k):
+                    far_end = anchor if depth_of(anchor) >= depth_of(k) else k
+                    for xx in range(ax + 1, x):
+                        if behind(out[v, y, xx], far_end):
+                            out[v, y, xx] = anchor
+                            t = (xx - ax) / (x - ax)
+                            links[v, y, xx] = ((x - xx) << 16) | int(np.clip(np.round(t * 65535), 1, 65534))
+                            numpy_dense.stretched += 1
+                if ax < 0 or not behind(k, anchor) or x - ax > STRETCH_MAX:
+                    anchor, ax = k, x
     return out.astype(np.uint32), links.astype(np.uint32)
 
 
@@ -313,6 +338,9 @@ def test_dense_stage_matches_numpy_model(ctx, fill, free_space):
     # the background beside it shifts into its cracks
     z[:, 5] = np.inf
     z[:, 5, 8:40] = level(np.geomspace(0.8, 4.0, 32))
+    # ... and one next to the cameras, stretched so far that its neighbouring samples land
+    # several pixels apart, with the far plane's samples between them
+    z[:, 6, 4:16] = level(0.55 * 1.09 ** np.arange(12))
     keys, links, stats, z32 = run_dense(ctx, cams, lay, z, fill, free_space)
     ref_keys, ref_links = numpy_dense(z32, cams, lay, fill, free_space)
     assert np.array_equal(keys, ref_keys)
@@ -320,6 +348,7 @@ def test_dense_stage_matches_numpy_model(ctx, fill, free_space):
     assert stats["unfilled"] == 0 and stats["holes"] > 0
     assert numpy_dense.overridden > 0      # the input exercises the other references' override ...
     assert numpy_dense.cracks > 0          # ... and the crack test
+    assert numpy_dense.stretched > 0       # ... and the stretched surfaces
     assert (numpy_dense.unproven > 0) == free_space   # ... and the free-space test
     assert numpy_dense.farther > 0         # ... and the farther references, where the bracketing pair left nothing
     # the known winner: where the near band lands, it hides the far plane

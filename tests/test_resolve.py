@@ -30,10 +30,13 @@ def deep_run(ctx, small_display):
         out["truth"] = r.views(0, method="ecvir")
         out["fill"] = r.views(0)
         out["fill_stats"] = r.dense_stats()
+        out["fill_keys"] = r.method_impl("hrt").dense().read_keys()
         r.set_resolve("trace")
         out["trace"] = r.views(0)
         out["trace_stats"] = r.dense_stats()
         out["traced"] = traced_mask(r)
+        out["keys"] = r.method_impl("hrt").dense().read_keys()
+        out["layout"], out["ranks"] = r.layout, r.cams.reference_ranks()
         out["timings"] = r.timings
         out["dibr"] = r.views(0, method="dibr")
         out["refs"] = list(r.rig.ref_views)
@@ -42,11 +45,30 @@ def deep_run(ctx, small_display):
 
 def test_trace_lists_every_hole_and_traces_it(deep_run):
     fill, trace = deep_run["fill_stats"], deep_run["trace_stats"]
-    assert trace["holes"] == fill["holes"] > 0
+    # trace has more: the pixels only a farther reference could fill are holes there
+    assert trace["holes"] >= fill["holes"] > 0
     # every hole, and the silhouette pixels besides, within the capacity
     assert trace["traced"] > trace["holes"] and trace["untraced"] == 0
     assert int(deep_run["traced"].sum()) <= trace["traced"]      # a miss shows the background
     assert {"edges", "trace"} <= set(deep_run["timings"])
+
+
+def test_farther_references_samples_are_traced(deep_run):
+    """A pixel that both bracketing references left empty is traced, not given a farther
+    reference's sample: that reference sees into their shared disocclusion from far off,
+    past what the target may see in front (the far side of an object between two others)."""
+    lay = deep_run["layout"]
+
+    def sample_ranks(keys):
+        _, ref, x = lay.unpack(keys)
+        sampled = x != (1 << lay.x_bits) - 1               # not traced, nor unproven background
+        views = np.broadcast_to(np.arange(len(ref))[:, None, None], ref.shape)
+        return deep_run["ranks"][views, ref.astype(np.int64)][sampled]
+
+    traced_run = sample_ranks(deep_run["keys"])
+    assert len(traced_run) > 0 and np.all(traced_run < 2)
+    # with --resolve fill they do serve (the input exercises the farther references)
+    assert np.count_nonzero(sample_ranks(deep_run["fill_keys"]) >= 2) > 0
 
 
 def test_traced_pixels_are_exact(deep_run):

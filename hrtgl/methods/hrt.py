@@ -72,7 +72,8 @@ class HRT(Method):
         dense = self.dense()
         if dense.trace_list is not None:
             dense.trace_list.reset()
-        dense.run(gbuf.target.depth_glo, r.cams, r.timer)
+        far_depth = r.geometry.farthest_depth(r.cams, frame) if dense.free_space else None
+        dense.run(gbuf.target.depth_glo, r.cams, r.timer, far_depth)
         if r.resolve == "trace":
             resolver = self.resolver()
             with r.timer.stage("edges"):

@@ -51,6 +51,7 @@ RESOLVES = {"fill": 0, "trace": 1}   # what becomes of dense pixels no reference
 RESOLVE_WG = 64
 SAME_SURFACE = 0.02  # relative depth difference under which two hole neighbours are one surface
 CRACK_SURFACE = 0.1  # ... under which the two sides of a crack are one (possibly slanted) surface
+STRETCH_MAX = 64     # target pixels apart that two neighbouring samples of a stretched surface may land
 RESAMPLE_SAME_SURFACE = 0.05  # ... under which two adjacent reference pixels are resampled together
 
 BARRIERS = {
@@ -73,7 +74,7 @@ def defines(**extra) -> dict:
         "ATTRIBUTE_IMAGE": ATTRIBUTE_IMAGE, "RESOLVE_FILL": RESOLVES["fill"], "RESOLVE_TRACE": RESOLVES["trace"], "KEY_IMAGE": KEY_IMAGE, "LINK_IMAGE": LINK_IMAGE,
         "PHASE_EPS": float(PHASE_EPS), "FREE_INF": FREE_INF,
         "FILL_LINEAR": FILL_MODES["linear"], "FILL_BACKGROUND": FILL_MODES["background"],
-        "SAME_SURFACE": float(SAME_SURFACE), "RESAMPLE_SAME_SURFACE": float(RESAMPLE_SAME_SURFACE),
+        "SAME_SURFACE": float(SAME_SURFACE), "STRETCH_MAX": STRETCH_MAX, "RESAMPLE_SAME_SURFACE": float(RESAMPLE_SAME_SURFACE),
     }
     d.update(extra)
     return d

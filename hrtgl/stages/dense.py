@@ -153,11 +153,16 @@ class DenseViews:
             set_uniform(prog, "ref_view", np.asarray(rig.ref_views, dtype=np.int32))
             set_uniform(prog, "warp_span", spans.astype(np.int32))
 
-    def run(self, depth_glo: int, cams, timer) -> None:
+    def run(self, depth_glo: int, cams, timer, far_depth: float | None = None) -> None:
         """Clear, reproject, fill, from the references' depth array ``depth_glo``.
         ``cams``: the current camera array (d_h and spacing may change between frames
-        without reallocating anything)."""
+        without reallocating anything). ``far_depth``: no surface lies farther from the
+        cameras this frame (the free-space test walks each ray up to it; default: the
+        far plane)."""
         w, h = self.size
+        if self.freespace is not None:
+            far = cams.camera.far
+            set_uniform(self.freespace, "far_depth", float(min(far, far_depth) if far_depth else far))
         for prog in (self.reproject, self.reproject_other, self.farwarp, self.freespace, self.depthbounds):
             if prog is None:
                 continue

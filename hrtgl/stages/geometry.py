@@ -99,6 +99,18 @@ class SceneGeometry:
             best = min(best, depth)
         return float(max(best, cams.camera.near))
 
+    def farthest_depth(self, cams, frame: int) -> float:
+        """An upper bound of any object's view depth at a frame (the corners of each
+        object's bounding box through its matrix; the views share one forward axis)."""
+        best = 0.0
+        for obj, mesh in zip(self.scene.objects, self.meshes):
+            m = self.scene.object_matrix(obj, frame)
+            lo, hi = mesh.positions.min(0).astype(np.float64), mesh.positions.max(0).astype(np.float64)
+            corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+            pts = corners @ m[:3, :3].T + m[:3, 3]
+            best = max(best, float(((pts - cams.position) @ cams.forward).max()))
+        return best
+
     def _vaos_for(self, prog, uv: bool = False):
         key = id(prog)   # the entry holds prog, so the id stays its own
         if key not in self._vaos:
