@@ -19,17 +19,54 @@ _UMASK = os.umask(0o022)
 os.umask(_UMASK)
 
 
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` so that readers see the old file or the whole new one."""
-    path = Path(path)
+def temp_beside(path: Path) -> Path:
+    """A new, empty temporary file in ``path``'s folder (``.<name>.XXXX.tmp``, the usual mode)
+    for a writer that needs a file name (a video muxer); finish with commit_temp or discard_temp."""
+    fd, tmp = _mkstemp_beside(Path(path))
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        os.fchmod(fd, 0o666 & ~_UMASK)   # mkstemp makes 0600; outputs get the usual mode
+    finally:
+        os.close(fd)
+    return Path(tmp)
+
+
+def commit_temp(tmp: Path, path: Path) -> None:
+    """fsync the finished temporary file ``tmp`` and rename it to ``path`` (readers see the old
+    file or the whole new one); on failure it is deleted and HrtglError names ``path``."""
+    try:
+        fd = os.open(tmp, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+        os.replace(tmp, path)
+    except OSError as exc:
+        discard_temp(tmp)
+        raise HrtglError(f"{path}: cannot write: {exc.strerror or exc}") from None
+
+
+def discard_temp(tmp: Path) -> None:
+    try:
+        os.unlink(tmp)
+    except OSError:
+        pass
+
+
+def _mkstemp_beside(path: Path) -> tuple[int, str]:
+    try:
+        return tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     except FileNotFoundError:
         raise HrtglError(f"{path.parent}: output folder does not exist") from None
     except PermissionError:
         raise HrtglError(f"{path.parent}: output folder is not writable (permission denied)") from None
     except OSError as exc:
         raise HrtglError(f"{path}: cannot write: {exc.strerror or exc}") from None
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` so that readers see the old file or the whole new one."""
+    path = Path(path)
+    fd, tmp = _mkstemp_beside(path)
     try:
         with os.fdopen(fd, "wb") as f:
             os.fchmod(f.fileno(), 0o666 & ~_UMASK)   # mkstemp makes 0600; outputs get the usual mode
@@ -38,10 +75,7 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
             os.fsync(f.fileno())
         os.replace(tmp, path)
     except OSError as exc:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
+        discard_temp(tmp)
         raise HrtglError(f"{path}: cannot write: {exc.strerror or exc}") from None
 
 
