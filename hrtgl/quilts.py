@@ -8,6 +8,8 @@ panels, are what to store or encode: chroma subsampling and any rescaling
 destroy a subpixel-interleaved image.
 
     views, info = load_quilt("clip_qs8x6a0.75.png")          # (N, H, W, 3) uint8, rows top-down
+    frames = quilt_sequence("clip_qs8x6a0.75.mp4")           # a quilt video (hrtgl.video) or a folder
+    views = frames.views(3)                                  # frame 3's views
     with QuiltInterleaver(ctx, display) as q:
         panel = q.panel(views)                               # (Hp, Wp, 3) uint8, rows top-down
 
@@ -248,18 +250,90 @@ class QuiltSequence:
     def scene(self):
         """A stand-in Scene (name, a camera, the view count and size) for code that expects one,
         such as the player's title and rig read-outs. Nothing is rendered from it."""
-        from .scene import Camera, Light, Material, RigSpec, Scene, SceneObject
-        cam = Camera(position=(0.0, 0.0, 1.0), target=(0.0, 0.0, 0.0))
-        return Scene(path=self.folder, name=self.info.stem or self.folder.name, camera=cam,
-                     rig=RigSpec(views=self.info.views, refs=1, view_size=self.view_size),
-                     lights=(Light(position=(0.0, 0.0, 1.0)),),
-                     objects=(SceneObject(name="quilt", primitive="plane", params=(), mesh=None,
-                                          material=Material()),),
-                     frames=len(self.files))
+        return _stand_in_scene(self.folder, self.info.stem or self.folder.name, self.info.views, self.view_size,
+                               len(self.files))
+
+    def close(self) -> None:
+        pass
+
+
+class QuiltVideo:
+    """The quilts of a video file (``<name>_qs{cols}x{rows}a{aspect}.mp4``), shaped like a
+    QuiltSequence: frame i is video frame i mod len, decoded on demand (hrtgl.video.VideoReader:
+    in order, starting over when playback loops)."""
+
+    def __init__(self, path, views: int | None = None):
+        from .video import VideoReader
+        self.path = Path(path)
+        self.info = parse_quilt_name(self.path, views)
+        self.reader = VideoReader(self.path)
+        w, h = self.reader.size
+        if w < self.info.cols or h < self.info.rows:
+            raise HrtglError(f"{self.path}: a {w}x{h} video cannot hold {self.info.cols}x{self.info.rows} tiles")
+        self.first = self.views(0)
+
+    def __len__(self) -> int:
+        return self.reader.frames
+
+    @property
+    def fps(self) -> float | None:
+        return self.reader.fps
+
+    @property
+    def view_size(self) -> tuple[int, int]:
+        return (self.reader.size[0] // self.info.cols, self.reader.size[1] // self.info.rows)
+
+    def views(self, frame: int) -> np.ndarray:
+        """(N, H, W, 3) uint8 views of frame ``frame`` (rows top-down)."""
+        image = self.reader.frame(frame % len(self))
+        return quilt_tiles(image, self.info.cols, self.info.rows, self.info.views)
+
+    def scene(self):
+        """A stand-in Scene, as QuiltSequence.scene()."""
+        return _stand_in_scene(self.path, self.info.stem or self.path.stem, self.info.views, self.view_size,
+                               len(self))
+
+    def close(self) -> None:
+        self.reader.close()
+
+
+def quilt_sequence(path, views: int | None = None):
+    """The quilts at ``path``: a QuiltVideo for a video file, else a QuiltSequence of a folder."""
+    from .video import is_video
+    if is_video(path) and not Path(path).is_dir():
+        return QuiltVideo(path, views)
+    return QuiltSequence(path, views)
+
+
+def quilt_video_path(path, cols: int, rows: int, view_size, views: int) -> Path:
+    """``path`` for a quilt video, with the quilt name's ``_qs{cols}x{rows}a{aspect}[_v{N}]``
+    appended to the stem unless it is there already; HrtglError if the name says another grid."""
+    from .output import quilt_name
+    path = Path(path)
+    matches = list(QUILT_NAME.finditer(path.stem))
+    if matches:
+        info = parse_quilt_name(path)
+        if (info.cols, info.rows, info.views) != (cols, rows, views):
+            raise HrtglError(f"{path}: the name says a {info.cols}x{info.rows} quilt of {info.views} views, the "
+                             f"render makes {cols}x{rows} of {views} (drop the _qs... part and hrtgl names it)")
+        return path
+    name = quilt_name(path.stem, cols, rows, *view_size, views=views)
+    return path.with_name(name[:-len(".png")] + path.suffix)
+
+
+def _stand_in_scene(path, name: str, views: int, view_size, frames: int):
+    from .scene import Camera, Light, Material, RigSpec, Scene, SceneObject
+    cam = Camera(position=(0.0, 0.0, 1.0), target=(0.0, 0.0, 0.0))
+    return Scene(path=Path(path), name=name, camera=cam,
+                 rig=RigSpec(views=views, refs=1, view_size=view_size),
+                 lights=(Light(position=(0.0, 0.0, 1.0)),),
+                 objects=(SceneObject(name="quilt", primitive="plane", params=(), mesh=None,
+                                      material=Material()),),
+                 frames=frames)
 
 
 class QuiltPlayback:
-    """A QuiltSequence interleaved live, shaped like a Renderer for the player: ``scene``,
+    """A QuiltSequence (or QuiltVideo) interleaved live, shaped like a Renderer for the player: ``scene``,
     ``rig``, ``method``, ``fill``, ``timings``, ``render_to(framebuffer, frame)``, ``close()``.
     ``set_rig`` and ``set_camera`` raise HrtglError (a quilt's views are fixed); the player
     prints that and goes on."""
@@ -307,3 +381,4 @@ class QuiltPlayback:
         if self.quilts is not None:
             self.quilts.release()
             self.quilts = None
+            self.sequence.close()
