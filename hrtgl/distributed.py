@@ -8,7 +8,9 @@ same job; all GL work of the process runs on one dedicated thread, because a
 GL context is current on one thread only (a worker may run tasks on several).
 Workers send the encoded PNG back and the client writes it atomically, so
 the output folder needs to exist only where the client runs; the scene's
-mesh files must be readable at the same path on every worker.
+mesh files must be readable at the same path on every worker. With a video
+asked for, the client encodes the finished PNGs in frame order afterwards
+(encode_video), so a resumed batch yields the same video.
 
 Without a scheduler address the client starts a ``dask.distributed.LocalCluster``
 of local worker processes on 127.0.0.1.
@@ -210,6 +212,18 @@ def pending_frames(job: Job, frames: range, out: Path, force: bool,
             ok = png_is_complete(out / quilt, qsize, entry.get("quilt_sha256"))
         (done if ok else todo).append(f)
     return todo, done
+
+
+def encode_video(job: Job, frames: range, out: Path, path: Path, fps: float, progress: bool = True) -> dict:
+    """The batch's panels (quilts when ``job.quilt``) of ``frames``, read back from ``out`` in frame
+    order, encoded into the video ``path`` (hrtgl.video: lossless panels, 4:2:0 quilts); returns
+    its record."""
+    from .quilts import read_image
+    from .video import encode_images
+    index = 1 if job.quilt else 0
+    files = [out / frame_names(job.scene.name, f, job.rig)[index] for f in frames]
+    return encode_images(path, (read_image(f) for f in files), "quilt" if job.quilt else "panel", fps,
+                         total=len(files), progress=progress)
 
 
 def _local_cluster(workers: int):

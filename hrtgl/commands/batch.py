@@ -1,4 +1,5 @@
-"""``hrtgl batch``: frames A..B-1 of a scene sharded across Dask distributed workers."""
+"""``hrtgl batch``: frames A..B-1 of a scene sharded across Dask distributed workers (and, with
+--video, the finished frames encoded into one video)."""
 from __future__ import annotations
 
 import sys
@@ -6,6 +7,7 @@ from pathlib import Path
 
 from .. import __version__
 from ..errors import HrtglError
+from ..video import DEFAULT_FPS, fps_arg
 from .common import add_scene_args, cpu_count, git_commit, load_inputs, positive_int, rig_overrides, rig_record
 
 
@@ -25,7 +27,12 @@ def add_parser(sub):
     p.add_argument("--workers", type=positive_int, default=2, metavar="N",
                    help="local worker processes to start; with --scheduler, workers to wait for (default 2)")
     p.add_argument("--quilt", action="store_true", help="also write each frame's views as a quilt PNG")
-    p.add_argument("--force", action="store_true", help="render again frames that are already complete")
+    p.add_argument("--video", metavar="FILE",
+                   help="once every frame is complete, also encode the panels (with --quilt the quilts) in "
+                        "frame order into one video (.mp4, .mkv or .mov; needs PyAV; as hrtgl render --video)")
+    p.add_argument("--fps", type=fps_arg, metavar="FPS", help=f"frame rate of the --video (default {DEFAULT_FPS:g})")
+    p.add_argument("--force", action="store_true",
+                   help="render again frames that are already complete (and overwrite the --video)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
 
@@ -40,6 +47,9 @@ def run(args) -> int:
     frames = parse_frames(args.frames, scene.frames)
     rig = resolve_rig(scene, display, **rig_overrides(args))
     display.check_views(rig.views)
+    if args.video is None and args.fps is not None:
+        raise HrtglError("--fps: only with --video FILE")
+    video = check_video(args, rig) if args.video is not None else None
     job = Job(scene=scene, display=display, rig=rig, method=args.method, fill=args.fill, resolve=args.resolve,
               quilt=args.quilt)
     out = Path(args.out) if args.out else Path("out") / scene.name
@@ -54,8 +64,33 @@ def run(args) -> int:
                        record=record, progress=not args.no_progress,
                        say=lambda text: print(text, file=sys.stderr, flush=True))
     rendered = len(result["rendered"])
+    if video is not None:   # from the PNGs, in frame order, once all are complete (kept ones too)
+        from ..distributed import encode_video
+        from ..output import write_json
+        result["video"] = encode_video(job, frames, out, video, fps=args.fps or DEFAULT_FPS,
+                                       progress=not args.no_progress)
+        write_json(out / "batch.json", result)
     print(out / "batch.json")
     per = ", ".join(f"{w} {n}" for w, n in sorted(result["workers"].items()))
     wall = f" in {result['wall_s']:.1f} s" if "wall_s" in result else ""
     print(f"{rendered} frames rendered{wall}, {len(result['skipped'])} kept; frames per worker: {per or 'none'}")
+    if video is not None:
+        print(f"{video}: {len(frames)} frames at {result['video']['fps']:g} fps, {result['video']['description']}")
     return 0
+
+
+def check_video(args, rig) -> Path:
+    """The --video path (with the quilt name for --quilt), checked before anything renders."""
+    from ..output import prepare_out_dir, quilt_grid, refuse_overwrite
+    from ..quilts import quilt_video_path
+    from ..video import ENCODINGS, require_av, video_format
+    require_av()
+    path = Path(args.video)
+    video_format(path)
+    if args.quilt:
+        cols, rows = quilt_grid(rig.views, *rig.view_size)
+        path = quilt_video_path(path, cols, rows, rig.view_size, rig.views)
+        ENCODINGS["quilt"].check_size(cols * rig.view_size[0], rows * rig.view_size[1], path)
+    prepare_out_dir(path.parent)
+    refuse_overwrite([path], args.force)
+    return path

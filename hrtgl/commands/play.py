@@ -15,9 +15,10 @@ def add_parser(sub):
                                    "method, the fill and the camera live from the keyboard (H lists the keys).")
     add_scene_args(p, scene_optional=True)
     add_panel_pass_arg(p)
-    p.add_argument("--quilts", metavar="DIR",
+    p.add_argument("--quilts", metavar="DIR_OR_VIDEO",
                    help="instead of a scene: play the quilts in DIR (<name>_qs{cols}x{rows}a{aspect}.png, in name "
-                        "order, looping), interleaved live for the display")
+                        "order, looping), or the frames of a quilt video (<name>_qs{cols}x{rows}a{aspect}.mp4, "
+                        ".mkv or .mov; needs PyAV), interleaved live for the display")
     p.add_argument("--monitor", metavar="NAME_OR_INDEX",
                    help="monitor by index or name (default: the one whose current mode is the panel's "
                         "resolution, else the primary)")
@@ -62,17 +63,17 @@ def run(args) -> int:
 
 
 def play_quilts(args) -> int:
-    """``--quilts DIR``: the player's window and keys, frames from hrtgl.quilts.QuiltPlayback."""
+    """``--quilts DIR_OR_VIDEO``: the player's window and keys, frames from hrtgl.quilts.QuiltPlayback."""
     from ..display import load_display
     from ..player import Player
-    from ..quilts import QuiltPlayback, QuiltSequence
+    from ..quilts import QuiltPlayback, quilt_sequence
     if args.scene is not None:
         raise HrtglError(f"give a SCENE or --quilts DIR, not both (got {args.scene} and --quilts {args.quilts})")
     for flag in ("refs", "view_size", "zero_parallax", "viewing_angle", "fit"):
         if getattr(args, flag, None):
             raise HrtglError(f"--{flag.replace('_', '-')}: not with --quilts (the quilts fix the views)")
     display = load_display(args.display)
-    sequence = QuiltSequence(args.quilts, views=args.views)
+    sequence = quilt_sequence(args.quilts, views=args.views)
     scene = sequence.scene()
     record = check_record(Path(args.record), args.frames, args.force) if args.record else None
     shots = Path(args.screenshots)

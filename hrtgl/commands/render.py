@@ -1,4 +1,4 @@
-"""``hrtgl render``: panel images (and optionally quilts of the views) for K frames."""
+"""``hrtgl render``: panel images (and optionally quilts of the views) for K frames, or one video of them."""
 from __future__ import annotations
 
 import json
@@ -11,6 +11,7 @@ from ..errors import HrtglError
 from ..output import (file_sha256, make_quilt, prepare_out_dir, quilt_grid, quilt_name, refuse_overwrite,
                       remove_stale_temps, verify_png, write_json, write_png)
 from ..renderer import Renderer
+from ..video import DEFAULT_FPS, fps_arg
 from .common import (add_free_space_arg, add_panel_pass_arg, add_scene_args, cpu_count, frame_range, git_commit, load_inputs,
                      positive_int, rig_overrides, rig_record)
 
@@ -19,7 +20,8 @@ def add_parser(sub):
     p = sub.add_parser("render", help="render panel images headless",
                        description="Render interleaved panel images (and with --save-views the views "
                                    "as quilts) to an output folder, with a render.json of parameters "
-                                   "and per-stage timings.")
+                                   "and per-stage timings; or, with --video, the panels (with --quilt the "
+                                   "quilts) of all frames as one video file.")
     add_scene_args(p)
     add_free_space_arg(p)
     add_panel_pass_arg(p)
@@ -28,6 +30,12 @@ def add_parser(sub):
     p.add_argument("--out", metavar="DIR", help="output folder (default out/<scene name>)")
     p.add_argument("--save-views", "--quilt", dest="save_views", action="store_true",
                    help="also write the views as one quilt PNG per frame (Looking Glass layout)")
+    p.add_argument("--video", metavar="FILE",
+                   help="write the frames as one video (.mp4, .mkv or .mov; needs PyAV) instead of PNGs: the "
+                        "panels losslessly, or with --quilt the quilts as 4:2:0 H.264 (FILE gets the quilt "
+                        "name's _qs{cols}x{rows}a{aspect}); the record goes to FILE.json")
+    p.add_argument("--fps", type=fps_arg, metavar="FPS",
+                   help=f"frame rate of the --video (default {DEFAULT_FPS:g})")
     p.add_argument("--force", action="store_true", help="overwrite existing outputs (start the batch over)")
     p.add_argument("--resume", action="store_true",
                    help="continue an interrupted batch in --out: keep the frames its render.json records "
@@ -111,10 +119,22 @@ def run(args) -> int:
     Renderer._check_fill(args.fill)
     if args.resume and args.force:
         raise HrtglError("--resume and --force: give one (--resume continues a batch, --force starts it over)")
+    if args.video is None and args.fps is not None:
+        raise HrtglError("--fps: only with --video FILE")
+    if args.video is not None:
+        from ..video import require_av, video_format
+        require_av()
+        video_format(args.video)
+        if args.out is not None or args.resume:
+            flag = "--out" if args.out is not None else "--resume"
+            raise HrtglError(f"--video and {flag}: a video is written whole, in one go, instead of the PNG "
+                             "frames of an --out folder")
     out = Path(args.out) if args.out else Path("out") / scene.name
     # inputs, rig, display and output folder are checked before a GL context exists
     rig = resolve_rig(scene, display, **rig_overrides(args))
     display.check_views(rig.views)
+    if args.video is not None:
+        return render_video(args, scene, display, rig, frames)
     names = {f: output_names(scene.name, f, len(frames), rig.views, rig.view_size) for f in frames}
     targets = [out / "render.json"] + [out / p for p, _ in names.values()]
     if args.save_views:
@@ -179,6 +199,54 @@ def run(args) -> int:
         print(f"{r.renderer_string}; {args.method}, {rig.views} views of {rig.view_size[0]}x{rig.view_size[1]}, "
               f"{rig.refs} refs, panel {display.width}x{display.height} ({r.panel_pass_for()} panel pass)")
         print(f"ms per stage: {stages}")
+    return 0
+
+
+def render_video(args, scene, display, rig, frames: range) -> int:
+    """``--video FILE``: every frame's panel (or with --quilt its quilt) into one video, written
+    atomically (hrtgl.video), then FILE.json with the parameters and per-frame timings."""
+    from tqdm import tqdm
+    from ..quilts import quilt_video_path
+    from ..video import ENCODINGS, VideoWriter
+    kind = "quilt" if args.save_views else "panel"
+    path = Path(args.video)
+    if kind == "quilt":
+        cols, rows = quilt_grid(rig.views, *rig.view_size)
+        path = quilt_video_path(path, cols, rows, rig.view_size, rig.views)
+        size = (cols * rig.view_size[0], rows * rig.view_size[1])
+    else:
+        size = display.size
+    ENCODINGS[kind].check_size(*size, path)
+    prepare_out_dir(path.parent)
+    sidecar = path.with_name(path.name + ".json")
+    refuse_overwrite([path, sidecar], args.force)
+    record = {
+        "hrtgl": __version__, "commit": git_commit(), "command": sys.argv,
+        "scene": str(scene.path), "display": display.name, "method": args.method, "fill": args.fill,
+        "resolve": args.resolve, "free_space": bool(args.free_space), "panel_pass": args.panel_pass,
+        "rig": rig_record(rig), "panel_size": list(display.size), "renderer": None, "cpu_count": cpu_count(),
+        "params": batch_params(args, scene, display, rig), "video": None, "frames": [],
+    }
+    with Renderer(scene, display, rig, method=args.method, fill=args.fill, free_space=args.free_space,
+                  panel_pass=args.panel_pass, resolve=args.resolve) as r:
+        record["renderer"] = r.renderer_string
+        record["panel_path"] = r.panel_pass_for()
+        try:
+            with VideoWriter(path, kind, fps=args.fps or DEFAULT_FPS) as video:
+                for frame in tqdm(frames, desc="render", unit="frame", disable=len(frames) == 1, file=sys.stderr):
+                    video.write(make_quilt(r.views(frame)) if kind == "quilt" else r.panel(frame))
+                    entry = {"frame": frame, "timings_ms": r.timings}
+                    if r.method_impl().reads_dense_views:
+                        entry["dense"] = r.dense_stats(args.method)
+                    record["frames"].append(entry)
+        except HrtglError as exc:
+            raise HrtglError(f"{exc}; no video written (it is written whole or not at all)") from None
+        record["video"] = video.record()
+        write_json(sidecar, record)
+        print(path)
+        print(f"{r.renderer_string}; {args.method}, {rig.views} views of {rig.view_size[0]}x{rig.view_size[1]}, "
+              f"{len(frames)} frames of {size[0]}x{size[1]} at {float(video.rate):g} fps, "
+              f"{ENCODINGS[kind].description}")
     return 0
 
 
