@@ -120,3 +120,25 @@ def test_unreachable_scheduler(monkeypatch):
     monkeypatch.setattr(distributed, "CONNECT_TIMEOUT_S", 2.0)
     with pytest.raises(HrtglError, match="--scheduler tcp://127.0.0.1:9: cannot connect"):
         distributed.connect("tcp://127.0.0.1:9", 1)
+
+
+def test_cli_video(cluster, tmp_path):
+    """batch --video: the finished panels, in frame order, in one lossless video (and batch.json says
+    so); an existing video is kept without --force."""
+    from hrtgl.video import VideoReader
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    out, video = tmp_path / "o", tmp_path / "clip.mkv"
+    args = [sys.executable, "-m", "hrtgl", "batch", SCENES / "knot.toml", "--display", "test-small", "--views", "4",
+            "--view-size", "64x48", "--frames", "2:5", "--out", out, "--no-progress", "--scheduler",
+            cluster.scheduler_address, "--video", video, "--fps", "10"]
+    res = subprocess.run(args, cwd=tmp_path, capture_output=True, text=True, timeout=300, env=env)
+    assert res.returncode == 0, res.stderr
+    assert f"{video}: 3 frames at 10 fps" in res.stdout
+    with VideoReader(video) as reader:
+        assert (reader.frames, reader.fps) == (3, 10.0)
+        for f, image in zip(range(2, 5), reader, strict=True):
+            assert np.array_equal(image, read(out / f"panel_{f:04d}.png")), f
+    import json
+    assert json.loads((out / "batch.json").read_text())["video"]["frames"] == 3
+    again = subprocess.run(args, cwd=tmp_path, capture_output=True, text=True, timeout=300, env=env)
+    assert again.returncode == 2 and "clip.mkv exists; use --force" in again.stderr
