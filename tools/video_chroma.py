@@ -51,7 +51,7 @@ def round_trip(images, encoding: Encoding, folder: Path) -> tuple[list[np.ndarra
         return list(reader), path.stat().st_size
 
 
-def row(what: str, setting: str, enc: Encoding, size: int, decoded, truth, masks) -> dict:
+def table_row(what: str, setting: str, enc: Encoding, size: int, decoded, truth, masks) -> dict:
     """One line of the table: PSNR per frame over all pixels and (given masks) the parallax subpixels."""
     return {"what": what, "setting": setting, "description": enc.description, "bytes": size,
             "psnr": [psnr(a, b) for a, b in zip(decoded, truth)],
@@ -84,15 +84,15 @@ def main(argv=None) -> int:
             with tempfile.TemporaryDirectory() as tmp:
                 for label, enc in SETTINGS:
                     back, size = round_trip(panels, enc, Path(tmp))
-                    rows.append(row("panel", label, enc, size, back, panels, masks))
+                    rows.append(table_row("panel", label, enc, size, back, panels, masks))
                     print(f"panel, {label}: {np.mean(rows[-1]['psnr']):.2f} dB", flush=True)
                 enc = ENCODINGS["quilt"]
                 back, size = round_trip(quilts, enc, Path(tmp))
-                rows.append(row("quilt", "hrtgl `render --video --quilt`", enc, size, back, quilts, None))
+                rows.append(table_row("quilt", "hrtgl `render --video --quilt`", enc, size, back, quilts, None))
                 cols, grid_rows = quilt_grid(args.views, *r.rig.view_size)
                 again = [q.panel(quilt_tiles(b, cols, grid_rows, args.views)) for b in back]
-                rows.append(row("panel, interleaved from the decoded quilt", "quilt video, then `interleave`", enc,
-                                size, again, panels, masks))
+                rows.append(table_row("panel, interleaved from the decoded quilt", "quilt video, then `interleave`",
+                                      enc, size, again, panels, masks))
         share = float(np.mean([m.mean() for m in masks]))
         view_size = r.rig.view_size
     w, h = display.size
