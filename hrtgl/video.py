@@ -153,7 +153,11 @@ class VideoWriter:
     def _open_stream(self, width: int, height: int) -> None:
         enc = self.encoding
         enc.check_size(width, height, self.path)
-        stream = self._container.add_stream(enc.codec, rate=self.rate)
+        try:
+            stream = self._container.add_stream(enc.codec, rate=self.rate)
+        except Exception as exc:   # PyAV raises UnknownCodecError (a ValueError) or FFmpegError
+            raise HrtglError(f"{self.path}: this PyAV's FFmpeg has no {enc.codec} encoder ({_ffmpeg_text(exc)}); "
+                             "the PyPI wheels of av include it") from None
         stream.width, stream.height, stream.pix_fmt = width, height, enc.pix_fmt
         stream.options = dict(enc.options)
         if enc.yuv:   # tag what the conversion does, so players invert it the same way

@@ -15,7 +15,7 @@ from hrtgl.errors import HrtglError
 from hrtgl.metrics import psnr
 from hrtgl.output import make_quilt
 from hrtgl.quilts import QuiltPlayback, QuiltVideo, quilt_sequence, quilt_tiles
-from hrtgl.video import VideoReader, VideoWriter, require_av
+from hrtgl.video import Encoding, VideoReader, VideoWriter, require_av
 
 # the quilt encoding (4:2:0, crf 15) measured 37.7-38.2 dB on the knot's 16-view quilts
 # (tools/video_chroma.py, docs/video-chroma.md) and 38.3-39.0 dB on these 8-view ones
@@ -113,6 +113,9 @@ def test_writer_is_atomic(tmp_path):
     with pytest.raises(HrtglError, match="4:2:0 video needs an even width and height"):
         with VideoWriter(tmp_path / "odd.mp4", "quilt") as video:
             video.write(np.zeros((32, 17, 3), np.uint8))
+    with pytest.raises(HrtglError, match="FFmpeg has no libnope encoder"):   # e.g. a PyAV built without x264
+        with VideoWriter(tmp_path / "none.mp4", Encoding("none", "libnope", "yuv420p")) as video:
+            video.write(frames[0])
     assert target.read_bytes() == b"the old file" and leftovers(tmp_path) == []
     assert sorted(p.name for p in tmp_path.iterdir()) == ["clip.mp4"]
     with VideoWriter(target, "panel") as video:
