@@ -110,8 +110,8 @@ class Encoding:
 
 
 ENCODINGS = {
-    # lossless, so the preset trades only size for time: veryfast was half medium's time on an 8K
-    # panel (2 CPU cores) for a file 1.5 % larger
+    # lossless, so the preset trades only size for time: veryfast took half medium's time on a
+    # 7680x4320 frame (test-small panels tiled; 2 CPU cores) for a file 1.5 % larger
     "panel": Encoding("panel", "libx264rgb", "rgb24", {"qp": "0", "preset": "veryfast"},
                       "H.264 RGB 4:4:4, lossless (libx264rgb, qp 0)"),
     "quilt": Encoding("quilt", "libx264", "yuv420p", {"crf": "15", "preset": "medium"},
