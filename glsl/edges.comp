@@ -9,6 +9,12 @@
 // silhouette in the target row: background beside a surface or a listed hole (a thin
 // object whose warped samples leave a gap at its edge gets background there, which the
 // reference-side test cannot see: the background sample came from far off in the row).
+// A and B one surface but across a crease or a material boundary (normals more than
+// CREASE_COS apart, or two materials) likewise: the pixel shows one side or the other,
+// never their mix. And a sample with a surface in front of it on both sides within
+// SANDWICH_REACH pixels, one surface (CRACK_SURFACE): the target may see that surface
+// across (a gap in it that two references fill from different sides with what lies
+// behind), or a real gap: the trace tells which.
 // Rows map onto rows (horizontal parallax), so only steps along the row matter. One
 // invocation per pixel; it reads the keys as the hole fill left them (listing writes
 // nothing into the dense views).
@@ -23,11 +29,28 @@ layout(r32ui, binding = LINK_IMAGE) uniform coherent uimage2DArray dense_links;
 #include "common_trace_list.glsl"
 
 uniform sampler2DArray ref_depth;
+uniform usampler2DArray ref_attributes;
 uniform int ref_view[N_REFS];      // camera index of each reference
 uniform float px_per_unit;         // W / w_zpp
 
 float ref_z(ivec3 at, out bool drawn) {
     return depth_texel_z(texelFetch(ref_depth, at, 0).r, near_plane, far_plane, drawn);
+}
+
+bool in_front(uint k, uint of) {
+    return k != EMPTY_KEY && int(key_depth(k)) + SAME_SURFACE_BINS < int(key_depth(of));
+}
+
+// The nearest sample within SANDWICH_REACH pixels on side step (+-1) that is in front of
+// key, EMPTY_KEY where none is (listed holes are passed over).
+uint front_within(ivec3 g, int step, uint key) {
+    for (int d = 1; d <= SANDWICH_REACH; ++d) {
+        int x = g.x + step * d;
+        if (x < 0 || x >= VIEW_W) break;
+        uint k = imageLoad(dense_keys, ivec3(x, g.y, g.z)).r;
+        if (in_front(k, key)) return k;
+    }
+    return EMPTY_KEY;
 }
 
 void main() {
@@ -58,9 +81,23 @@ void main() {
         list_for_trace(g.x, g.y, g.z);
         return;
     }
+    uint lf = front_within(g, -1, key);
+    if (lf != EMPTY_KEY) {
+        uint rf = front_within(g, 1, key);
+        if (rf != EMPTY_KEY && abs(int(key_depth(lf)) - int(key_depth(rf))) <= CRACK_SURFACE_BINS) {
+            list_for_trace(g.x, g.y, g.z);
+            return;
+        }
+    }
     int xb = a.x + (delta >= 0.0 ? 1 : -1);
     if (xb < 0 || xb >= ref_size.x) return;
     float zb = ref_z(ivec3(xb, g.y, ref), b_drawn);
     bool edge = a_drawn != b_drawn || (a_drawn && abs(za - zb) > RESAMPLE_SAME_SURFACE * za);
+    if (!edge && a_drawn) {
+        uvec4 sa = texelFetch(ref_attributes, a, 0);
+        uvec4 sb = texelFetch(ref_attributes, ivec3(xb, g.y, ref), 0);
+        edge = attribute_material(sa) != attribute_material(sb)
+            || dot(attribute_normal(sa), attribute_normal(sb)) < CREASE_COS;
+    }
     if (edge) list_for_trace(g.x, g.y, g.z);
 }

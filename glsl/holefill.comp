@@ -189,6 +189,12 @@ void main() {
             uint d = key_depth(other);
             bool seen = as_near(before2, d) || as_near(before1, d) || as_near(after1, d) || as_near(after2, d);
             key = seen ? here : other;
+#if RESOLVE_MODE == RESOLVE_TRACE
+            // the bracketing pair disagree on what is in front here: neither can be trusted
+            // (the nearer one may see through a gap what the other sees hidden, or the other's
+            // silhouette may lie a little apart): traced
+            key = EMPTY_KEY;
+#endif
         }
 #if RESOLVE_MODE == RESOLVE_TRACE
         // a sample of a reference farther than the bracketing pair fills a pixel both of

@@ -24,7 +24,8 @@ import math
 import numpy as np
 
 from .. import gl
-from .common import (ATTRIBUTE_IMAGE, KEY_IMAGE, LINK_IMAGE, RESOLVE_WG, TRACE_LIST_BUFFER,
+from .dense import same_surface_bins
+from .common import (ATTRIBUTE_IMAGE, CRACK_SURFACE, KEY_IMAGE, LINK_IMAGE, RESOLVE_WG, SAME_SURFACE, TRACE_LIST_BUFFER,
                      UNIT_REF_ATTRIBUTES, UNIT_REF_DEPTH, barrier, defines, set_camera, set_uniform)
 
 LIST_HEADER = 16   # uvec4: workgroups x, y, z of resolve.comp, pixels listed
@@ -32,6 +33,8 @@ TRACE_SHARE = 0.05  # room for tracing this share of all dense pixels ...
 TRACE_FLOOR = 1 << 22  # ... or for this many (every pixel of a smaller rig: no overflow there)
 EDGES_WG = 64
 SAME_CENTRE = 1e-3  # pixels: a dense pixel's centre this close to its sample's is that sample (edges.comp)
+CREASE_COS = 0.985  # cos 10 degrees: neighbouring reference samples whose normals part more lie across a crease
+SANDWICH_REACH = 4  # pixels either side edges.comp looks for one surface in front of a sample
 
 
 def trace_layers(views: int, view_size, ref_size, refs: int, max_layers: int = 2048) -> int:
@@ -81,7 +84,11 @@ class TraceResolve:
         w, h = cams.rig.view_size
         self.prog = programs.compute("resolve.comp", defines(N_REFS=refs, WG_X=RESOLVE_WG, **bvh.defines(),
                                                              **layout.defines(), **trace_list.defines()))
+        near, far = cams.camera.near, cams.camera.far
         self.edges = programs.compute("edges.comp", defines(N_REFS=refs, WG_X=EDGES_WG, VIEW_W=w, SAME_CENTRE=SAME_CENTRE,
+                                                            CREASE_COS=CREASE_COS, SANDWICH_REACH=SANDWICH_REACH,
+                                                            SAME_SURFACE_BINS=same_surface_bins(layout, near, far, SAME_SURFACE),
+                                                            CRACK_SURFACE_BINS=same_surface_bins(layout, near, far, CRACK_SURFACE),
                                                             **layout.defines(), **trace_list.defines()))
         for prog in (self.prog, self.edges):
             set_uniform(prog, "ref_view", np.asarray(cams.rig.ref_views, dtype=np.int32))
@@ -93,6 +100,8 @@ class TraceResolve:
         set_uniform(self.edges, "px_per_unit", float(w / cams.zpp_width))
         set_uniform(self.edges, "ref_depth", UNIT_REF_DEPTH)
         gl.bind_texture_array(UNIT_REF_DEPTH, gbuffers.target.depth_glo)
+        set_uniform(self.edges, "ref_attributes", UNIT_REF_ATTRIBUTES)
+        gbuffers.attributes.use(UNIT_REF_ATTRIBUTES)
         dense.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
         dense.links.bind_to_image(LINK_IMAGE, read=True, write=True)
         dense.trace_list.bind()
