@@ -614,13 +614,6 @@ def _sweep_records(data: dict, name: str) -> list[dict]:
     return [data["records"][k] for k in sw["keys"] if k in data["records"]]
 
 
-def _by(records, *fields):
-    out = {}
-    for rec in records:
-        out[tuple(rec[f] if not isinstance(rec[f], list) else tuple(rec[f]) for f in fields)] = rec
-    return out
-
-
 def crossover(points: list[tuple[int, float, float]]):
     """Triangle count where HRT becomes faster than ECVIR, from (triangles, hrt_ms, ecvir_ms)
     sorted by triangles: log-log interpolation of the ECVIR/HRT ratio through 1.
@@ -942,7 +935,7 @@ def draw_charts(data: dict, out: Path) -> list[Path]:
         ax.legend(fontsize=8)
         save(fig, "fig10")
 
-    def line_chart(name, recs, x, xlabel, title, y="frame_ms", ylabel="one frame (ms)", logy=True, xfmt=None):
+    def line_chart(recs, x, xlabel, title, y="frame_ms", ylabel="one frame (ms)", logy=True):
         fig, ax = plt.subplots(figsize=(7, 4.5))
         for method in dict.fromkeys(r["method"] for r in recs):
             sel = [r for r in recs if r["method"] == method and r.get(y) is not None]
@@ -962,30 +955,30 @@ def draw_charts(data: dict, out: Path) -> list[Path]:
 
     recs = _sweep_records(data, "fig12")
     if recs:
-        fig, ax = line_chart("fig12", recs, lambda r: r["refs"], "reference views", "Fig. 12: HRT PSNR vs references",
+        fig, ax = line_chart(recs, lambda r: r["refs"], "reference views", "Fig. 12: HRT PSNR vs references",
                              y="psnr_mean", ylabel="PSNR against ECVIR (dB, new views)", logy=False)
         save(fig, "fig12")
     recs = _sweep_records(data, "fig13")
     if recs:
-        fig, ax = line_chart("fig13", recs, lambda r: r["scene_params"]["shininess"], "shininess",
+        fig, ax = line_chart(recs, lambda r: r["scene_params"]["shininess"], "shininess",
                              "Fig. 13: PSNR vs shininess (one sphere)", y="psnr_mean",
                              ylabel="PSNR against ECVIR (dB, new views)", logy=False)
         ax.set_xscale("symlog", linthresh=8)
         save(fig, "fig13")
     recs = _sweep_records(data, "fig14-views")
     if recs:
-        fig, _ = line_chart("fig14-views", recs, lambda r: r["views"], "target views", "Fig. 14 (a): frame time vs views")
+        fig, _ = line_chart(recs, lambda r: r["views"], "target views", "Fig. 14 (a): frame time vs views")
         save(fig, "fig14-views")
     recs = _sweep_records(data, "fig14-size")
     if recs:
-        fig, ax = line_chart("fig14-size", recs, lambda r: r["view_size"][0] * r["view_size"][1],
+        fig, ax = line_chart(recs, lambda r: r["view_size"][0] * r["view_size"][1],
                              "target view pixels (W x H)", "Fig. 14 (b): frame time vs view size")
         ax.set_xscale("log")
         save(fig, "fig14-size")
     recs = _sweep_records(data, "fig14-refs")
     if recs:
         rf = [r for r in recs if r["refs"] is not None]
-        fig, ax = line_chart("fig14-refs", rf, lambda r: r["refs"], "reference views",
+        fig, ax = line_chart(rf, lambda r: r["refs"], "reference views",
                              "Fig. 14: frame time vs reference count")
         for r in recs:
             if r["method"] == "ecvir":
@@ -994,7 +987,7 @@ def draw_charts(data: dict, out: Path) -> list[Path]:
         save(fig, "fig14-refs")
     recs = _sweep_records(data, "fig14-triangles")
     if recs:
-        fig, ax = line_chart("fig14-triangles", recs, lambda r: r["triangles"], "scene triangles (log)",
+        fig, ax = line_chart(recs, lambda r: r["triangles"], "scene triangles (log)",
                              "Fig. 14: frame time vs scene triangles")
         ax.set_xscale("log")
         c = summary.get("crossover", {})

@@ -95,17 +95,6 @@ def render_frame(job: Job, frame: int) -> dict:
     return _gl_executor().submit(_render, job, frame).result()
 
 
-def release_renderer() -> bool:
-    """Close this process's cached renderer (on its GL thread). True if there was one."""
-    def close():
-        r = _cache.pop("renderer", None)
-        _cache.clear()
-        if r is not None:
-            r.close()
-        return r is not None
-    return _gl_executor().submit(close).result()
-
-
 # ------------------------------------------------------------------ client side
 def parse_frames(text: str, scene_frames: int) -> range:
     """'A:B' (frames A .. B-1), 'A:' (to the scene's [animation] frames), or 'K' (frame K)."""

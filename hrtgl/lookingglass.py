@@ -75,19 +75,6 @@ class Calibration:
     flipSubp: bool = False
     serial: str = ""
 
-    def shader_values(self) -> dict[str, float]:
-        """pitch', tilt, subp, center and the red/blue sample indices, as the Looking Glass shader uses them."""
-        sign = -1.0 if self.flipImageX else 1.0
-        return {
-            "pitch": self.pitch * self.screenW / self.DPI * math.cos(math.atan(1.0 / self.slope)),
-            "tilt": sign * self.screenH / (self.screenW * self.slope),
-            "subp": sign / (3.0 * self.screenW),
-            "center": self.center,
-            "invView": float(self.invView),
-            "ri": 2 if self.flipSubp else 0,
-            "bi": 0 if self.flipSubp else 2,
-        }
-
     def eq11(self) -> dict:
         """The same map as Eq. 11 parameters: period, slant, offset (subpixels), invert, subpixel order."""
         sign = -1.0 if self.flipImageX else 1.0

@@ -79,7 +79,7 @@ def rig_overrides(args) -> dict:
         from ..adaptive import choose_refs
         scene, display = load_inputs(args)
         frames = getattr(args, "frames", None)
-        first = frame_range(frames, scene)[0] if frames is not None else 0
+        first = frame_range(frames)[0] if frames is not None else 0
         choice = choose_refs(scene, display, target, frame=first, fill=getattr(args, "fill", "linear"),
                              **{k: v for k, v in rig.items() if k != "refs"})
         print(f"hrtgl: {choice.describe()}", file=sys.stderr)
@@ -151,7 +151,7 @@ def git_commit() -> str | None:
     return out.stdout.strip() or None
 
 
-def frame_range(frames: int | None, scene) -> range:
+def frame_range(frames: int | None) -> range:
     count = frames if frames is not None else 1
     if count < 1:
         raise HrtglError(f"--frames {count}: must be at least 1")

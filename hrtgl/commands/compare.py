@@ -55,7 +55,7 @@ def run(args) -> int:
     if args.json and Path(args.json).exists() and not args.force:
         from ..errors import HrtglError
         raise HrtglError(f"{args.json} exists; use --force to overwrite")
-    frames = frame_range(args.frames, scene)
+    frames = frame_range(args.frames)
     with Renderer(scene, display, fill=args.fill, free_space=args.free_space, panel_pass=args.panel_pass,
                   resolve=args.resolve,
                   **rig_overrides(args)) as r:

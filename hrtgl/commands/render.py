@@ -106,7 +106,7 @@ def verified_frames(out: Path, params: dict, names: dict, panel_shape, quilt_sha
 def run(args) -> int:
     from tqdm import tqdm
     scene, display = load_inputs(args)
-    frames = frame_range(args.frames, scene)
+    frames = frame_range(args.frames)
     Renderer._check_method(args.method)   # before anything is created
     Renderer._check_fill(args.fill)
     if args.resume and args.force:

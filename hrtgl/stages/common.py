@@ -181,6 +181,3 @@ def read_layers(tex, dtype, components: int) -> np.ndarray:
     data = np.frombuffer(tex.read(), dtype=dtype).reshape(layers, h, w, components)
     return data[:, ::-1]
 
-
-def bind_raw_array(unit: int, glo: int) -> None:
-    gl.bind_texture_array(unit, glo)
