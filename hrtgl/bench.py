@@ -337,7 +337,7 @@ def expand(names) -> list[str]:
 
 def source_state() -> dict:
     """The commit this runs from and whether hrtgl/ or glsl/ have uncommitted changes."""
-    from .commands.common import git_commit
+    from .provenance import git_commit
     commit = git_commit()
     dirty = None
     if commit is None and os.environ.get("HRTGL_BENCH_COMMIT"):

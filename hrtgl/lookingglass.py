@@ -19,7 +19,7 @@ fullscreen pass: the pixel *centre*, with v = 0 at the *bottom* edge. For
 panel pixel x (from the left) and row l (from the top) that is
 ``u = (x + 0.5) / W`` and ``v = (H - l - 0.5) / H``.
 
-Substituting gives hrtgl's one linear phase per subpixel (hrtgl/display.py)
+Substituting gives hrtgl's one linear phase per subpixel (hrtgl/viewmap.py)
 with the seed's Eq. 11 parameters::
 
     P      = 3 W / pitch' = 3 DPI / (pitch cos(alpha))   lens period along a row, subpixels
@@ -34,7 +34,7 @@ and the subpixel order within a pixel is BGR when exactly one of
 flipImageX and flipSubp is set. So the GPU interleaves a Looking Glass
 exactly like any Eq. 11 display, through the same float64-computed tables.
 Phases on an exact view boundary follow hrtgl's rule (they count as the
-higher view, see display.EPS) rather than whatever float32 rounding gives in
+higher view, see viewmap.EPS) rather than whatever float32 rounding gives in
 the Looking Glass shader.
 
 flipImageY mirrors the image that views are sampled from, which the
@@ -49,7 +49,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from .display import MAX_PANEL, SUBPIXEL_ORDERS, Display
+from .viewmap import MAX_PANEL, SUBPIXEL_ORDERS, Display
 from .errors import HrtglError
 
 DEFAULT_VIEWS = 48          # an 8x6 quilt; a calibration does not say

@@ -6,8 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
-SCENES = ROOT / "scenes"
+from helpers import ROOT, SCENES  # noqa: F401
 
 
 @pytest.fixture(scope="session")

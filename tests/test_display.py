@@ -4,7 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from hrtgl.display import EPS, load_display, _parse
+from hrtgl.display import load_display, _parse
+from hrtgl.viewmap import EPS
 from hrtgl.errors import HrtglError
 from hrtgl.tomlread import Table
 

@@ -6,7 +6,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hrtgl.display import EPS, load_display
+from hrtgl.display import load_display
+from hrtgl.viewmap import EPS
 from hrtgl.errors import HrtglError
 from hrtgl.lookingglass import (Calibration, calibration_from_display, display_from_calibration, eq11_toml,
                                 load_visual_json, parse_calibration, write_visual_json)

@@ -2,10 +2,10 @@
 from __future__ import annotations
 
 import argparse
-import os
 import re
 
 from ..errors import HrtglError
+from ..provenance import cpu_count, git_commit  # noqa: F401  (the commands' imports)
 
 VIEW_SIZE = re.compile(r"^(\d+)x(\d+)$")
 
@@ -124,31 +124,6 @@ def rig_record(rig) -> dict:
     return {"views": rig.views, "refs": rig.refs, "ref_views": list(rig.ref_views),
             "zero_parallax": rig.zero_parallax, "viewing_angle": rig.viewing_angle,
             "spacing": rig.spacing, "view_size": list(rig.view_size)}
-
-
-def cpu_count() -> int:
-    return os.cpu_count() or 1
-
-
-def git_commit() -> str | None:
-    """The commit of the hrtgl checkout this runs from, else the one tools/setup installed
-    this package from (hrtgl/_install_commit.txt; '+uncommitted' when hrtgl/ or glsl/ had
-    changes then), else None."""
-    import subprocess
-    from pathlib import Path
-    root = Path(__file__).resolve().parents[2]
-    if not (root / ".git").exists():
-        stamp = Path(__file__).resolve().parents[1] / "_install_commit.txt"
-        try:
-            return stamp.read_text().strip() or None
-        except OSError:
-            return None
-    try:
-        out = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"], capture_output=True,
-                             text=True, timeout=5)
-    except (OSError, subprocess.TimeoutExpired):
-        return None
-    return out.stdout.strip() or None
 
 
 def frame_range(frames: int | None) -> range:

@@ -10,7 +10,7 @@ Stages (r.timings): 'bvh' (only in the frame that builds the scene's BVHs), 'tra
 from __future__ import annotations
 
 from ..stages.trace import RayTracer, SceneBVH
-from . import Method, register
+from .base import Method, register
 
 
 @register

@@ -10,7 +10,7 @@ from __future__ import annotations
 from ..stages.dense import DenseViews
 from ..stages.dibr_shade import DibrShading
 from ..stages.forward import ForwardViews
-from . import Method, register
+from .base import Method, register
 
 
 @register

@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from ..stages.forward import ForwardViews
-from . import Method, register
+from .base import Method, register
 
 
 @register

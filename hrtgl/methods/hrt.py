@@ -10,7 +10,7 @@ from ..stages.dense import DenseViews
 from ..stages.gbuffer import GBuffers
 from ..stages.resolve import TraceList, TraceResolve, trace_layers
 from ..stages.shade import DeferredShading
-from . import Method, register
+from .base import Method, register
 
 
 @register

@@ -13,7 +13,7 @@ import numpy as np
 
 from .. import gl
 from ..context import check_gl
-from ..display import EPS as PHASE_EPS
+from ..viewmap import EPS as PHASE_EPS
 
 # shader storage buffer bindings
 VIEW_BUFFER = 0
