@@ -11,131 +11,15 @@ look-at matrix in its row-vector convention and is transposed once here.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
 
 import numpy as np
 import pyrr
 
 from .errors import HrtglError
-from .scene import MAX_COORDINATE, Camera, Scene
-
-MAX_VIEWS = 2048   # llvmpipe's (and common GPUs') GL_MAX_ARRAY_TEXTURE_LAYERS
-MAX_REFS = 64
-
-
-def spacing_from_angle(angle_deg: float, zero_parallax: float, views: int) -> float:
-    """Eq. 2: d = 2 d_h tan(theta/2) / (N-1) for odd N, / N for even N; 0 for N = 1."""
-    if views <= 1:
-        return 0.0
-    div = views - 1 if views % 2 else views
-    return 2.0 * zero_parallax * math.tan(math.radians(angle_deg) / 2.0) / div
-
-
-def angle_from_spacing(spacing: float, zero_parallax: float, views: int) -> float:
-    """Inverse of Eq. 2, in degrees."""
-    if views <= 1:
-        return 0.0
-    div = views - 1 if views % 2 else views
-    return math.degrees(2.0 * math.atan(spacing * div / (2.0 * zero_parallax)))
-
-
-def reference_indices(views: int, refs: int) -> tuple[int, ...]:
-    """M reference cameras spread evenly over the array, first and last included."""
-    if refs == 1:
-        return ((views - 1) // 2,)
-    return tuple(int(round(i * (views - 1) / (refs - 1))) for i in range(refs))
-
-
-@dataclass(frozen=True)
-class Rig:
-    """A fully resolved rig. Distances in scene units, angle in degrees, size in pixels."""
-    views: int
-    refs: int
-    zero_parallax: float
-    spacing: float
-    viewing_angle: float
-    view_size: tuple[int, int]
-
-    @property
-    def ref_views(self) -> tuple[int, ...]:
-        return reference_indices(self.views, self.refs)
-
-    def with_changes(self, **changes) -> "Rig":
-        """A copy with some values changed; angle and spacing stay consistent."""
-        rig = replace(self, **changes)
-        if "spacing" in changes and "viewing_angle" not in changes:
-            rig = replace(rig, viewing_angle=angle_from_spacing(rig.spacing, rig.zero_parallax, rig.views))
-        else:
-            rig = replace(rig, spacing=spacing_from_angle(rig.viewing_angle, rig.zero_parallax, rig.views))
-        return rig
-
-
-def resolve_rig(scene: Scene, display, views=None, refs=None, zero_parallax=None,
-                viewing_angle=None, spacing=None, view_size=None) -> Rig:
-    """Precedence: explicit arguments (the CLI) > the scene's [rig] > the display profile."""
-    spec = scene.rig
-    cam = scene.camera
-
-    def pick(arg, from_scene, from_display):
-        return arg if arg is not None else (from_scene if from_scene is not None else from_display)
-
-    n = int(pick(views, spec.views, display.views))
-    if not 1 <= n <= MAX_VIEWS:
-        raise HrtglError(f"views = {n}: must be in 1..{MAX_VIEWS} (the GL texture-array layer limit)")
-    m = int(pick(refs, spec.refs, display.refs))
-    if not 1 <= m <= min(n, MAX_REFS):
-        raise HrtglError(f"refs = {m}: must be in 1..{min(n, MAX_REFS)} (at most views = {n})")
-    d_h = pick(zero_parallax, spec.zero_parallax, None)
-    if d_h is None:
-        d_h = float(np.linalg.norm(np.subtract(cam.target, cam.position)))
-    if not (math.isfinite(d_h) and d_h > cam.near):
-        raise HrtglError(f"zero_parallax = {d_h:g}: must be greater than the near plane ({cam.near:g})")
-    size = tuple(pick(view_size, spec.view_size, display.view_size))
-    if not all(16 <= s <= 16384 for s in size):
-        raise HrtglError(f"view size {size[0]}x{size[1]}: each side must be in 16..16384")
-    if spacing is None and viewing_angle is None and spec.spacing is not None:
-        spacing = spec.spacing
-    if spacing is not None:
-        if not (math.isfinite(spacing) and spacing >= 0):
-            raise HrtglError(f"spacing = {spacing:g}: must be >= 0")
-        angle = angle_from_spacing(spacing, d_h, n)
-    else:
-        angle = float(pick(viewing_angle, spec.viewing_angle, display.viewing_angle))
-        if not (math.isfinite(angle) and 0.0 <= angle < 180.0):
-            raise HrtglError(f"viewing_angle = {angle:g}: must be in [0, 180) degrees")
-        spacing = spacing_from_angle(angle, d_h, n)
-    rig = Rig(views=n, refs=m, zero_parallax=float(d_h), spacing=float(spacing),
-              viewing_angle=float(angle), view_size=(int(size[0]), int(size[1])))
-    check_rig(rig, cam)
-    return rig
-
-
-MAX_TEXTURE_BYTES = 2 ** 31   # llvmpipe's per-texture limit
-
-
-def check_rig(rig: Rig, cam: Camera) -> None:
-    """Raise HrtglError for a rig the renderer cannot run (ranges, GL limits)."""
-    if not 1 <= rig.views <= MAX_VIEWS:
-        raise HrtglError(f"views = {rig.views}: must be in 1..{MAX_VIEWS} (the GL texture-array layer limit)")
-    if not 1 <= rig.refs <= min(rig.views, MAX_REFS):
-        raise HrtglError(f"refs = {rig.refs}: must be in 1..{min(rig.views, MAX_REFS)} (at most views = {rig.views})")
-    if not (math.isfinite(rig.zero_parallax) and rig.zero_parallax > cam.near):
-        raise HrtglError(f"zero_parallax = {rig.zero_parallax:g}: must be greater than the near plane ({cam.near:g})")
-    if not (math.isfinite(rig.viewing_angle) and 0.0 <= rig.viewing_angle < 180.0):
-        raise HrtglError(f"viewing_angle = {rig.viewing_angle:g}: must be in [0, 180) degrees")
-    w, h = rig.view_size
-    if not (16 <= w <= 16384 and 16 <= h <= 16384):
-        raise HrtglError(f"view size {w}x{h}: each side must be in 16..16384")
-    extent = (rig.views - 1) / 2.0 * rig.spacing
-    if not (math.isfinite(rig.spacing) and rig.spacing >= 0.0 and extent <= MAX_COORDINATE
-            and rig.zero_parallax <= MAX_COORDINATE):
-        raise HrtglError(f"spacing = {rig.spacing:g}, zero_parallax = {rig.zero_parallax:g}: cameras must stay "
-                         f"within {MAX_COORDINATE:g} of the centre camera (spacing >= 0)")
-    layer_bytes = w * h * 4
-    if rig.views * layer_bytes > MAX_TEXTURE_BYTES:
-        most = MAX_TEXTURE_BYTES // layer_bytes
-        raise HrtglError(f"views = {rig.views} at {w}x{h}: a 4-byte-per-pixel view array would exceed the "
-                         f"2 GiB texture limit; at most {most} views at this size")
+# the rig's names that hrtgl.cameras held before hrtgl/rig.py, for code that imports them from here
+from .rig import (MAX_COORDINATE, MAX_REFS, MAX_TEXTURE_BYTES, MAX_VIEWS, Rig,  # noqa: F401
+                  angle_from_spacing, reference_indices, resolve_rig, spacing_from_angle)  # noqa: F401
+from .scene import Camera, Scene
 
 
 def guard_pixels(rig: Rig, zpp_width: float, nearest_depth: float) -> int:

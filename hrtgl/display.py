@@ -11,6 +11,7 @@ from pathlib import Path
 from .errors import HrtglError
 from .lookingglass import load_visual_json
 from .tomlread import Table, load_toml
+from .rig import MAX_ANGLE, MAX_REFS, MAX_TEXTURE_SIDE, MAX_VIEWS, MIN_VIEW_SIDE, angle_from_spacing
 from .viewmap import MAX_PANEL, SUBPIXEL_ORDERS, Display
 
 
@@ -74,20 +75,20 @@ def _parse(top: Table, path: Path) -> Display:
         lens.fail("slant_subpixels_per_row", f"lens shift per row must be smaller than the period ({period:g})")
 
     views = top.table("views", required=True)
-    count = views.integer("count", required=True, lo=1, hi=2048)
-    angle = views.number("viewing_angle", lo=0.0, hi=180.0, lo_open=True, hi_open=True)
+    count = views.integer("count", required=True, lo=1, hi=MAX_VIEWS)
+    angle = views.number("viewing_angle", lo=0.0, hi=MAX_ANGLE, lo_open=True, hi_open=True)
     spacing = views.number("spacing_mm", lo=0.0, lo_open=True)
     dist = views.number("distance_mm", lo=0.0, lo_open=True)
     size = views.raw("view_size", [1024, 768])
-    refs = views.integer("refs", 4, lo=1, hi=64)
+    refs = views.integer("refs", 4, lo=1, hi=MAX_REFS)
     views.finish()
     if (not isinstance(size, list) or len(size) != 2
-            or not all(isinstance(v, int) and not isinstance(v, bool) and 16 <= v <= 16384 for v in size)):
-        views.fail("view_size", "must be [width, height], integers in 16..16384")
+            or not all(isinstance(v, int) and not isinstance(v, bool) and MIN_VIEW_SIDE <= v <= MAX_TEXTURE_SIDE
+                       for v in size)):
+        views.fail("view_size", f"must be [width, height], integers in {MIN_VIEW_SIDE}..{MAX_TEXTURE_SIDE}")
     if angle is None:
         if spacing is None or dist is None:
             views.fail("viewing_angle", "give viewing_angle, or spacing_mm with distance_mm")
-        from .cameras import angle_from_spacing
         angle = angle_from_spacing(spacing, dist, count)
     elif spacing is not None:
         views.fail("spacing_mm", "give either viewing_angle or spacing_mm, not both")

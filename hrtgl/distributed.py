@@ -24,10 +24,9 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
-from .cameras import Rig
 from .display import Display
 from .errors import HrtglError
-from .renderer import DEFAULT_RESOLVE
+from .rig import DEFAULT_FILL, DEFAULT_RESOLVE, Rig
 from .scene import Scene
 
 CONNECT_TIMEOUT_S = 30.0
@@ -40,7 +39,7 @@ class Job:
     display: Display
     rig: Rig
     method: str = "hrt"
-    fill: str = "linear"
+    fill: str = DEFAULT_FILL
     resolve: str = DEFAULT_RESOLVE
     quilt: bool = False
 

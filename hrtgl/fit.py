@@ -84,7 +84,8 @@ def fit_scene(scene: Scene, display, meshes=None, **rig_overrides) -> tuple[Scen
     """The scene with d_h at its centre and scaled into the comfortable depth range (see the
     module docstring). ``rig_overrides``: views, view_size, viewing_angle, spacing, refs as for
     resolve_rig (zero_parallax is what --fit sets, so it may not be given)."""
-    from .cameras import CameraArray, resolve_rig
+    from .cameras import CameraArray
+    from .rig import resolve_rig
     if rig_overrides.get("zero_parallax") is not None:
         raise HrtglError("--fit sets the zero-parallax distance: give either --fit or --zero-parallax")
     rig_overrides.pop("zero_parallax", None)

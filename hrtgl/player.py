@@ -21,19 +21,19 @@ from pathlib import Path
 import numpy as np
 
 from . import gl
-from .cameras import MAX_REFS, MAX_VIEWS, resolve_rig
 from .context import create_context
 from .errors import HrtglError
 from .methods import REGISTRY
 from .output import write_png
-from .renderer import DEFAULT_RESOLVE, FILLS, Renderer
+from .renderer import Renderer
+from .rig import DEFAULT_FILL, DEFAULT_RESOLVE, FILLS, MAX_ANGLE, MAX_COORDINATE, MAX_REFS, MAX_VIEWS, resolve_rig
 
 # What F cycles through: (resolve, fill) for the dense pixels no reference sample stands for
-HOLE_MODES = (("trace", "linear"), ("fill", "linear"), ("fill", "background"))
+HOLE_MODES = (("trace", DEFAULT_FILL),) + tuple(("fill", fill) for fill in FILLS)
 # Steps of the live keys (Shift picks the coarse one).
 D_H_FINE, D_H_COARSE = 0.01, 0.10        # fractions of the starting zero-parallax distance d_h
 ANGLE_FINE, ANGLE_COARSE = 1.0, 5.0      # degrees
-ANGLE_MAX = 179.0                        # the rig allows [0, 180)
+ANGLE_MAX = MAX_ANGLE - ANGLE_FINE       # the rig allows [0, MAX_ANGLE)
 MOVE_FINE, MOVE_COARSE = 0.02, 0.10      # fractions of the starting camera-to-target distance
 
 # (keys, what they do): the table H prints and the overlay shows (docs/player.md has it too).
@@ -198,7 +198,7 @@ class Player:
     ``method``, ``fill``, ``programs``, ``render_to(framebuffer, frame)`` and ``close()``).
     """
 
-    def __init__(self, scene, display, *, method: str = "hrt", fill: str = "linear", monitor=None,
+    def __init__(self, scene, display, *, method: str = "hrt", fill: str = DEFAULT_FILL, monitor=None,
                  windowed: bool = False, frames: int | None = None, record=None, screenshots=".",
                  say=None, source=None, panel_pass: str = "auto", resolve: str = DEFAULT_RESOLVE,
                  **rig_overrides):
@@ -403,15 +403,17 @@ class Player:
         cam = self.renderer.scene.camera
         current = self.renderer.rig.zero_parallax
         lo = cam.near + self.zero_parallax_step(False)
-        value = self._clamped("d_h", current + sign * self.zero_parallax_step(coarse), current, lo, cam.far,
-                              f"it must stay beyond the near plane {cam.near:g}", f"the far plane {cam.far:g}")
+        # the rig's own bound, not the far plane: a zero-parallax plane beyond it is a valid rig (hrtgl/rig.py)
+        value = self._clamped("d_h", current + sign * self.zero_parallax_step(coarse), current, lo, MAX_COORDINATE,
+                              f"it must stay beyond the near plane {cam.near:g}",
+                              "the rig's limit, kept finite in float32")
         self._set_rig(zero_parallax=float(value))
 
     def step_angle(self, sign: int, coarse: bool = False) -> None:
         current = self.renderer.rig.viewing_angle
         value = current + sign * (ANGLE_COARSE if coarse else ANGLE_FINE)
         value = self._clamped("viewing angle", value, current, 0.0, ANGLE_MAX, "no negative angles",
-                              "the rig allows less than 180 degrees")
+                              f"the rig allows less than {MAX_ANGLE:g} degrees")
         self._set_rig(viewing_angle=float(value))
 
     def step_views(self, sign: int, coarse: bool = False) -> None:
@@ -444,7 +446,7 @@ class Player:
             r.set_fill(FILLS[(FILLS.index(r.fill) + 1) % len(FILLS)])
             self.say(f"player: fill {r.fill}")
             return
-        now = (r.resolve, r.fill if r.resolve == "fill" else "linear")
+        now = (r.resolve, r.fill if r.resolve == "fill" else DEFAULT_FILL)
         i = HOLE_MODES.index(now) if now in HOLE_MODES else -1
         resolve, fill = HOLE_MODES[(i + 1) % len(HOLE_MODES)]
         r.set_resolve(resolve)

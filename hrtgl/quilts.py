@@ -23,13 +23,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .cameras import MAX_VIEWS
+from .rig import MAX_TEXTURE_SIDE, MAX_VIEWS
 from .errors import HrtglError
 from .output import split_quilt
 
 QUILT_NAME = re.compile(r"_qs(\d+)x(\d+)a(\d+(?:\.\d*)?|\.\d+)(?:_v(\d+))?", re.IGNORECASE)
 QUILT_SUFFIXES = (".png", ".jpg", ".jpeg", ".webp", ".bmp", ".tif", ".tiff")
-MAX_QUILT_PIXELS = 1 << 28   # 16384 x 16384
+MAX_QUILT_PIXELS = MAX_TEXTURE_SIDE ** 2
 
 
 @dataclass(frozen=True)
@@ -79,7 +79,7 @@ def read_image(path) -> np.ndarray:
     try:
         with Image.open(path) as im:
             if im.width * im.height > MAX_QUILT_PIXELS:
-                raise HrtglError(f"{path}: {im.width}x{im.height} pixels, over the 16384x16384 limit")
+                raise HrtglError(f"{path}: {im.width}x{im.height} pixels, over the {MAX_TEXTURE_SIDE}x{MAX_TEXTURE_SIDE} limit")
             return np.asarray(im.convert("RGB"))
     except HrtglError:
         raise
@@ -265,7 +265,7 @@ class QuiltPlayback:
     prints that and goes on."""
 
     def __init__(self, ctx, display, sequence: QuiltSequence, scene=None):
-        from .cameras import resolve_rig
+        from .rig import resolve_rig
         self.ctx = ctx
         self.display = display
         self.sequence = sequence

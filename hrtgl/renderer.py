@@ -14,12 +14,13 @@ from dataclasses import replace
 
 import numpy as np
 
-from .cameras import CameraArray, Rig, check_in_view, check_rig, guard_pixels, resolve_rig
+from .cameras import CameraArray, check_in_view, guard_pixels
 from .context import create_context, renderer_string
 from .display import Display
 from .gl import release_framebuffer
 from .errors import HrtglError
 from .methods import REGISTRY
+from .rig import DEFAULT_FILL, DEFAULT_RESOLVE, FILLS, RESOLVES, Rig, resolve_rig
 from .scene import Scene
 from .shaders import ProgramCache
 from .stages.common import StageTimer, scene_defines
@@ -27,10 +28,6 @@ from .stages.dense import key_layout
 from .stages.geometry import SceneGeometry
 from .stages.interleave import PanelMap
 from .stages.shade import check_panel_pass, choose_panel_pass
-
-FILLS = ("linear", "background")
-RESOLVES = ("fill", "trace")
-DEFAULT_RESOLVE = "trace"
 
 
 class Renderer:
@@ -52,7 +49,7 @@ class Renderer:
     """
 
     def __init__(self, scene: Scene, display: Display, rig: Rig | None = None, *, method: str = "hrt",
-                 fill: str = "linear", free_space: bool = False, ctx=None, warp_refs: int | None = None,
+                 fill: str = DEFAULT_FILL, free_space: bool = False, ctx=None, warp_refs: int | None = None,
                  panel_pass: str = "auto", resolve: str = DEFAULT_RESOLVE, **rig_overrides):
         self._check_method(method)
         self._check_fill(fill)
@@ -122,10 +119,13 @@ class Renderer:
         """Switch to a new rig, or change some of its values (views, refs, zero_parallax,
         viewing_angle, spacing, view_size). Arrays are reallocated lazily, and only those
         whose size changed. A bad value raises HrtglError and keeps the old rig."""
-        new = rig if rig is not None else self.rig.with_changes(**changes)
-        check_rig(new, self.scene.camera)
-        self.display.check_views(new.views)
         cam = self.scene.camera
+        if rig is None:
+            new = self.rig.with_changes(near=cam.near, **changes)   # validated as it is made
+        else:
+            new = rig
+            new.check_near(cam.near)   # a rig made elsewhere meets this camera here
+        self.display.check_views(new.views)
         probe = CameraArray(cam, new)
         cams = CameraArray(cam, new, guard_pixels(new, probe.zpp_width, self.geometry.nearest_depth(probe)))
         layout = key_layout(cams.ref_size[0], new.refs, cam.near, cam.far)   # may refuse the rig

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import HrtglError
+from .rig import MAX_ANGLE, MAX_COORDINATE, MAX_REFS, MAX_TEXTURE_SIDE, MAX_VIEWS, MIN_VIEW_SIDE
 from .tomlread import Table, load_toml
 
 # primitive name -> {parameter: (default, lo, hi, is_int)}
@@ -53,9 +54,8 @@ def primitive_triangles(kind: str, p: dict) -> int:
         "torus_knot": lambda: 2 * p["segments"] * p["sides"],
         "city": lambda: p["blocks"] ** 2 * (8 * p["floors"] * p["columns"] + 2),
     }[kind]()
-# Ranges that keep every product the shaders form finite in float32 (|world| <= 1e15,
-# so squared lengths stay below 3e38) and shininess representable in the G-buffer's float16.
-MAX_COORDINATE = 1e15
+# Ranges that keep every product the shaders form finite in float32 (|world| <= MAX_COORDINATE,
+# hrtgl/rig.py) and shininess representable in the G-buffer's float16.
 MIN_FOV = 0.01           # degrees
 MIN_NEAR, MAX_FAR = 1e-6, 1e15
 MIN_SHININESS, MAX_SHININESS = 1e-3, 1e4
@@ -209,14 +209,14 @@ def _rig(t: Table | None, cam: Camera) -> RigSpec:
     if size is not None:
         if (not isinstance(size, list) or len(size) != 2
                 or not all(isinstance(v, int) and not isinstance(v, bool) for v in size)
-                or not all(16 <= v <= 16384 for v in size)):
-            t.fail("view_size", "must be [width, height], integers in 16..16384")
+                or not all(MIN_VIEW_SIDE <= v <= MAX_TEXTURE_SIDE for v in size)):
+            t.fail("view_size", f"must be [width, height], integers in {MIN_VIEW_SIDE}..{MAX_TEXTURE_SIDE}")
         size = (int(size[0]), int(size[1]))
     rig = RigSpec(
-        views=t.integer("views", lo=1, hi=2048),
-        refs=t.integer("refs", lo=1, hi=64),
+        views=t.integer("views", lo=1, hi=MAX_VIEWS),
+        refs=t.integer("refs", lo=1, hi=MAX_REFS),
         zero_parallax=t.number("zero_parallax", lo=0.0, lo_open=True, hi=MAX_COORDINATE),
-        viewing_angle=t.number("viewing_angle", lo=0.0, hi=180.0, hi_open=True),
+        viewing_angle=t.number("viewing_angle", lo=0.0, hi=MAX_ANGLE, hi_open=True),
         spacing=t.number("spacing", lo=0.0, hi=MAX_COORDINATE),
         view_size=size,
     )

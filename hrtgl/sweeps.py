@@ -23,18 +23,19 @@ import numpy as np
 from .display import Display
 from .methods import REGISTRY
 from .metrics import count_nonfinite, psnr, psnr_per_view
-from .renderer import FILLS, Renderer
+from .renderer import Renderer
+from .rig import FILLS, MAX_VIEWS
 from .scene import Turntable, load_scene
 
 SWEEP_ANGLES = (0.0, 5.0, 10.0, 20.0, 30.0, 45.0, 60.0, 90.0, 120.0, 150.0, 170.0)
-SWEEP_VIEWS = (1, 2, 3, 7, 8, 200, 2048)          # 2048: GL_MAX_ARRAY_TEXTURE_LAYERS on llvmpipe
+SWEEP_VIEWS = (1, 2, 3, 7, 8, 200, MAX_VIEWS)     # up to the texture-array layer limit
 SWEEP_SHININESS = (0.0, 0.001, 1.0, 8.0, 32.0, 128.0, 512.0, 2000.0, 10000.0)
 SWEEP_DEEP_ANGLES = (5.0, 10.0, 20.0, 40.0, 60.0)
 
 
 def warping_methods() -> list[str]:
     """The registered methods that synthesize views from references."""
-    return [m for m in ("hrt", "dibr") if m in REGISTRY]
+    return [m for m, cls in REGISTRY.items() if cls.warps]
 
 
 def sweep_display(width: int = 384, height: int = 288, view_size=(256, 192), views: int = 16,

@@ -25,9 +25,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import HrtglError
+from .rig import MAX_TEXTURE_SIDE
 
 EPS = 1e-4  # in views; see module docstring
-MAX_PANEL = 16384  # llvmpipe's (and most GPUs') largest texture / framebuffer side
+MAX_PANEL = MAX_TEXTURE_SIDE   # a panel's width and height, pixels
 # [panel] subpixel_order: where the R, G, B subpixels of a pixel sit, left to right
 SUBPIXEL_ORDERS = {"rgb": (0, 1, 2), "bgr": (2, 1, 0)}
 

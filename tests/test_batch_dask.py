@@ -10,7 +10,7 @@ from PIL import Image
 
 from conftest import ROOT, SCENES
 from hrtgl import distributed
-from hrtgl.cameras import resolve_rig
+from hrtgl.rig import resolve_rig
 from hrtgl.distributed import Job, frame_names, parse_frames, pending_frames, png_is_complete, run_batch
 from hrtgl.errors import HrtglError
 from hrtgl.output import make_quilt

@@ -4,7 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from hrtgl.cameras import CameraArray, Rig, angle_from_spacing, reference_indices, spacing_from_angle
+from hrtgl.cameras import CameraArray
+from hrtgl.rig import Rig, angle_from_spacing, reference_indices, spacing_from_angle
 from hrtgl.scene import Camera
 
 CAM = Camera(position=(0.3, 1.0, 6.0), target=(0.0, 0.2, 0.0), up=(0.0, 1.0, 0.0), fov_y=35.0, near=0.5, far=60.0)

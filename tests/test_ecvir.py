@@ -4,7 +4,7 @@ import math
 import numpy as np
 
 from conftest import write_scene
-from hrtgl.cameras import spacing_from_angle
+from hrtgl.rig import spacing_from_angle
 from hrtgl.renderer import Renderer
 from hrtgl.scene import load_scene
 

@@ -3,8 +3,10 @@ import numpy as np
 import pytest
 
 from conftest import SCENES, write_scene
+from helpers import unchecked_rig
 from hrtgl import gl
-from hrtgl.cameras import CameraArray, Rig, spacing_from_angle
+from hrtgl.cameras import CameraArray
+from hrtgl.rig import spacing_from_angle
 from hrtgl.metrics import count_nonfinite, psnr_per_view
 from hrtgl.renderer import Renderer
 from hrtgl.scene import Camera, load_scene
@@ -265,8 +267,9 @@ def numpy_dense(z, cams, lay, fill, free_space=False, warp_refs=None):
 
 def small_rig(w, h, n=7, m=3):
     cam = Camera(position=(0, 0, 5), target=(0, 0, 0), fov_y=40.0, near=0.5, far=50.0)
-    rig = Rig(views=n, refs=m, zero_parallax=5.0, spacing=spacing_from_angle(60, 5.0, n), viewing_angle=60,
-              view_size=(w, h))
+    # smaller than a Rig allows (MIN_VIEW_SIDE): a dense stage small enough to model pixel by pixel
+    rig = unchecked_rig(views=n, refs=m, zero_parallax=5.0, spacing=spacing_from_angle(60, 5.0, n),
+                        viewing_angle=60, view_size=(w, h))
     cams = CameraArray(cam, rig)
     lay = key_layout(w, m, cam.near, cam.far)
 

@@ -10,7 +10,8 @@ from trimesh.transformations import rotation_matrix, translation_matrix
 from trimesh.visual.material import PBRMaterial
 
 from conftest import SCENES, write_scene
-from hrtgl.cameras import CameraArray, resolve_rig
+from hrtgl.cameras import CameraArray
+from hrtgl.rig import resolve_rig
 from hrtgl.errors import HrtglError
 from hrtgl.materials import mtl_to_blinn_phong, pbr_to_blinn_phong, shininess_from_roughness
 from hrtgl.meshes import build_mesh

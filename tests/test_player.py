@@ -23,7 +23,7 @@ from PIL import Image
 
 import hrtgl
 from conftest import SCENES
-from hrtgl.cameras import MAX_VIEWS, Rig
+from hrtgl.rig import MAX_VIEWS, Rig
 from hrtgl.display import load_display
 from hrtgl.methods import REGISTRY
 from hrtgl.player import (ANGLE_COARSE, ANGLE_FINE, D_H_COARSE, D_H_FINE, MOVE_COARSE, MOVE_FINE,

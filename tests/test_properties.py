@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 from hypothesis import HealthCheck, assume, given, settings, strategies as st
 
-from hrtgl.cameras import (CameraArray, Rig, angle_from_spacing, check_in_view, reference_indices, resolve_rig,
-                           spacing_from_angle)
+from hrtgl.cameras import CameraArray, check_in_view
+from hrtgl.rig import MAX_TEXTURE_BYTES, Rig, angle_from_spacing, reference_indices, resolve_rig, spacing_from_angle
 from hrtgl.display import load_display
 from hrtgl.errors import HrtglError
 from hrtgl.meshes import build_mesh
@@ -249,6 +249,7 @@ def cameras_and_rigs(draw):
     d_h = near * draw(st.floats(1.0001, 1e4))
     angle = draw(st.floats(0.0, 170.0))
     size = (draw(st.integers(16, 2048)), draw(st.integers(16, 2048)))
+    assume(n * size[0] * size[1] * 4 <= MAX_TEXTURE_BYTES)   # a Rig refuses view arrays over the GL limit
     rig = Rig(views=n, refs=draw(st.integers(1, min(n, 8))), zero_parallax=d_h,
               spacing=spacing_from_angle(angle, d_h, n), viewing_angle=angle, view_size=size)
     return cam, rig

@@ -31,7 +31,7 @@ def add_parser(sub):
 
 
 def run(args) -> int:
-    from ..cameras import resolve_rig
+    from ..rig import resolve_rig
     from ..distributed import Job, parse_frames, run_batch
     from ..methods import REGISTRY
     if args.method not in REGISTRY:

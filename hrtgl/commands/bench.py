@@ -71,7 +71,7 @@ def add_parser(sub):
     p.add_argument("--shininess", type=float_list, metavar="S,..", help="Fig. 13 shininess values")
     p.add_argument("--readme", metavar="FILE", help="also replace the generated block of FILE (README.md) with "
                    "the tables and charts")
-    from ..renderer import DEFAULT_RESOLVE, RESOLVES
+    from ..rig import DEFAULT_RESOLVE, RESOLVES
     from ..stages.shade import PANEL_PASS_CHOICES
     p.add_argument("--resolve", choices=RESOLVES, default=DEFAULT_RESOLVE,
                    help=f"HRT's pixels no reference saw: fill or trace (default {DEFAULT_RESOLVE})")

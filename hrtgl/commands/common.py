@@ -6,6 +6,7 @@ import re
 
 from ..errors import HrtglError
 from ..provenance import cpu_count, git_commit  # noqa: F401  (the commands' imports)
+from ..rig import DEFAULT_FILL, DEFAULT_RESOLVE, FILLS, MAX_TEXTURE_SIDE, MIN_VIEW_SIDE, RESOLVES
 
 VIEW_SIZE = re.compile(r"^(\d+)x(\d+)$")
 
@@ -15,8 +16,8 @@ def view_size(text: str) -> tuple[int, int]:
     if not m:
         raise argparse.ArgumentTypeError(f"'{text}' is not WIDTHxHEIGHT (e.g. 1024x768)")
     w, h = int(m.group(1)), int(m.group(2))
-    if not (16 <= w <= 16384 and 16 <= h <= 16384):
-        raise argparse.ArgumentTypeError(f"'{text}': each side must be in 16..16384")
+    if not (MIN_VIEW_SIDE <= w <= MAX_TEXTURE_SIDE and MIN_VIEW_SIDE <= h <= MAX_TEXTURE_SIDE):
+        raise argparse.ArgumentTypeError(f"'{text}': each side must be in {MIN_VIEW_SIDE}..{MAX_TEXTURE_SIDE}")
     return w, h
 
 
@@ -51,9 +52,8 @@ def add_scene_args(p, methods=True, scene_optional=False) -> None:
     p.add_argument("--view-size", type=view_size, metavar="WxH", help="size of each view (default: display's)")
     p.add_argument("--zero-parallax", type=finite_float, metavar="D", help="zero-parallax distance d_h")
     p.add_argument("--viewing-angle", type=finite_float, metavar="DEG", help="viewing angle in degrees")
-    p.add_argument("--fill", choices=("linear", "background"), default="linear",
+    p.add_argument("--fill", choices=FILLS, default=DEFAULT_FILL,
                    help="hole fill: seed Eq. 5 interpolation, or depth-aware (prefer background)")
-    from ..renderer import DEFAULT_RESOLVE, RESOLVES
     p.add_argument("--resolve", choices=RESOLVES, default=DEFAULT_RESOLVE,
                    help=f"HRT's pixels that no reference saw: fill (the row fill, --fill) or trace (each "
                         f"pixel's own ray traced against the scene's BVH; exact); default {DEFAULT_RESOLVE}")
@@ -80,7 +80,7 @@ def rig_overrides(args) -> dict:
         scene, display = load_inputs(args)
         frames = getattr(args, "frames", None)
         first = frame_range(frames)[0] if frames is not None else 0
-        choice = choose_refs(scene, display, target, frame=first, fill=getattr(args, "fill", "linear"),
+        choice = choose_refs(scene, display, target, frame=first, fill=getattr(args, "fill", DEFAULT_FILL),
                              **{k: v for k, v in rig.items() if k != "refs"})
         print(f"hrtgl: {choice.describe()}", file=sys.stderr)
         args.refs_choice = choice.as_dict()
@@ -121,9 +121,7 @@ def add_free_space_arg(p) -> None:
 
 def rig_record(rig) -> dict:
     """The resolved rig as written to render.json / compare --json."""
-    return {"views": rig.views, "refs": rig.refs, "ref_views": list(rig.ref_views),
-            "zero_parallax": rig.zero_parallax, "viewing_angle": rig.viewing_angle,
-            "spacing": rig.spacing, "view_size": list(rig.view_size)}
+    return rig.as_dict(ref_views=True)
 
 
 def frame_range(frames: int | None) -> range:

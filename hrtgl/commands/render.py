@@ -6,11 +6,11 @@ import sys
 from pathlib import Path
 
 from .. import __version__
-from ..cameras import resolve_rig
 from ..errors import HrtglError
 from ..output import (file_sha256, make_quilt, prepare_out_dir, quilt_grid, quilt_name, refuse_overwrite,
                       remove_stale_temps, verify_png, write_json, write_png)
 from ..renderer import Renderer
+from ..rig import resolve_rig
 from .common import (add_free_space_arg, add_panel_pass_arg, add_scene_args, cpu_count, frame_range, git_commit, load_inputs,
                      positive_int, rig_overrides, rig_record)
 

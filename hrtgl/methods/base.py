@@ -14,6 +14,9 @@ def register(cls):
 class Method:
     """One way of producing a frame. ``r`` is the owning Renderer."""
     name = ""
+    # traits that the renderer, the bench and the sweeps read
+    uses_refs = False           # its frame depends on the reference views (their count and placement)
+    warps = False               # it synthesizes the views from the references (compared against ECVIR)
     reads_dense_views = False   # its panel comes from stage 2's dense views (fused or two-pass)
 
     def __init__(self, renderer):

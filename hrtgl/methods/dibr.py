@@ -16,6 +16,8 @@ from .base import Method, register
 @register
 class DIBR(Method):
     name = "dibr"
+    uses_refs = True
+    warps = True
     reads_dense_views = True
 
     def references(self) -> ForwardViews:

@@ -4,7 +4,7 @@ pixels no reference saw traced exactly (stage 2c), deferred shading and interlea
 (stages 3+4: fused in one pass, or shade-then-interleave)."""
 from __future__ import annotations
 
-from ..cameras import MAX_VIEWS
+from ..rig import MAX_VIEWS
 from ..errors import HrtglError
 from ..stages.dense import DenseViews
 from ..stages.gbuffer import GBuffers
@@ -16,6 +16,8 @@ from .base import Method, register
 @register
 class HRT(Method):
     name = "hrt"
+    uses_refs = True
+    warps = True
     reads_dense_views = True
 
     def trace_layers(self) -> int:

@@ -13,6 +13,7 @@ import numpy as np
 
 from .. import gl
 from ..context import check_gl
+from ..rig import FILLS, RESOLVES
 from ..viewmap import EPS as PHASE_EPS
 
 # shader storage buffer bindings
@@ -43,8 +44,8 @@ REPROJECT_WG = (64, 1)
 HOLEFILL_WG = 64
 BOUNDS_BLOCK = 16  # reference columns per block minimum of the free-space test
 FREE_INF = 3.0e38  # the view depth the free-space test gives "nothing drawn"
-FILL_MODES = {"linear": 0, "background": 1}
-RESOLVES = {"fill": 0, "trace": 1}   # what becomes of dense pixels no reference sample stands for
+FILL_MODES = {name: i for i, name in enumerate(FILLS)}       # the shaders' FILL_MODE values
+RESOLVE_MODES = {name: i for i, name in enumerate(RESOLVES)}  # the shaders' RESOLVE_MODE values
 RESOLVE_WG = 64
 SAME_SURFACE = 0.02  # relative depth difference under which two hole neighbours are one surface
 CRACK_SURFACE = 0.1  # ... under which the two sides of a crack are one (possibly slanted) surface
@@ -67,7 +68,7 @@ def defines(**extra) -> dict:
         "COL_PHASE_BUFFER": COL_PHASE_BUFFER, "ROW_PHASE_BUFFER": ROW_PHASE_BUFFER,
         "STATS_BUFFER": STATS_BUFFER, "BOUNDS_BUFFER": BOUNDS_BUFFER, "MATERIAL_BUFFER": MATERIAL_BUFFER,
         "TRACE_LIST_BUFFER": TRACE_LIST_BUFFER, "SLOT_MATERIAL_BUFFER": SLOT_MATERIAL_BUFFER,
-        "ATTRIBUTE_IMAGE": ATTRIBUTE_IMAGE, "RESOLVE_FILL": RESOLVES["fill"], "RESOLVE_TRACE": RESOLVES["trace"], "KEY_IMAGE": KEY_IMAGE, "LINK_IMAGE": LINK_IMAGE,
+        "ATTRIBUTE_IMAGE": ATTRIBUTE_IMAGE, "RESOLVE_FILL": RESOLVE_MODES["fill"], "RESOLVE_TRACE": RESOLVE_MODES["trace"], "KEY_IMAGE": KEY_IMAGE, "LINK_IMAGE": LINK_IMAGE,
         "PHASE_EPS": float(PHASE_EPS), "FREE_INF": FREE_INF,
         "FILL_LINEAR": FILL_MODES["linear"], "FILL_BACKGROUND": FILL_MODES["background"],
         "SAME_SURFACE": float(SAME_SURFACE), "RESAMPLE_SAME_SURFACE": float(RESAMPLE_SAME_SURFACE),

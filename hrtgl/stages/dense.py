@@ -19,7 +19,7 @@ import numpy as np
 from .. import gl
 from ..cameras import warp_spans
 from ..errors import HrtglError
-from .common import (RESOLVES, BOUNDS_BLOCK, BOUNDS_BUFFER, CRACK_SURFACE, FILL_MODES, HOLEFILL_WG, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, REF_OF_RANK_BUFFER, REPROJECT_WG,
+from .common import (RESOLVE_MODES, BOUNDS_BLOCK, BOUNDS_BUFFER, CRACK_SURFACE, FILL_MODES, HOLEFILL_WG, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, REF_OF_RANK_BUFFER, REPROJECT_WG,
                      STATS_BUFFER, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_DEPTH, barrier, defines,
                      set_camera, set_uniform)
 
@@ -129,8 +129,8 @@ class DenseViews:
             self.farwarp = programs.compute("farwarp.comp", defines(**dict(extra, WG_X=FARWARP_WG, WG_Y=1)))
             self.far_rows = ctx.buffer(reserve=4 * (1 + (3 + math.ceil(w / 32)) * self.views * h))
         self.trace_list = trace_list
-        trace = (dict(RESOLVE_MODE=RESOLVES["trace"], **trace_list.defines()) if trace_list is not None
-                 else dict(RESOLVE_MODE=RESOLVES["fill"]))
+        trace = (dict(RESOLVE_MODE=RESOLVE_MODES["trace"], **trace_list.defines()) if trace_list is not None
+                 else dict(RESOLVE_MODE=RESOLVE_MODES["fill"]))
         self.holefill = programs.compute("holefill.comp", defines(**dict(extra, WG_X=HOLEFILL_WG, **trace)))
         self.free_space = free_space
         self.depthbounds = self.freespace = self.bounds_buffer = None

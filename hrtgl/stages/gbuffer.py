@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import gl
-from ..cameras import MAX_TEXTURE_BYTES
+from ..rig import MAX_TEXTURE_BYTES
 from ..errors import HrtglError
 from .common import UNIT_REF_ATTRIBUTES, UNIT_REF_DEPTH, VIEW_BUFFER, defines, read_layers, set_uniform
 

@@ -24,6 +24,7 @@ import math
 import numpy as np
 
 from .. import gl
+from ..rig import MAX_VIEWS
 from .common import (ATTRIBUTE_IMAGE, MATERIAL_BUFFER, KEY_IMAGE, LINK_IMAGE, RESOLVE_WG, SLOT_MATERIAL_BUFFER, TRACE_LIST_BUFFER,
                      UNIT_REF_ATTRIBUTES, UNIT_REF_DEPTH, barrier, defines, set_camera, set_uniform)
 
@@ -34,7 +35,7 @@ EDGES_WG = 64
 SAME_CENTRE = 1e-3  # pixels: a dense pixel's centre this close to its sample's is that sample (edges.comp)
 
 
-def trace_layers(views: int, view_size, ref_size, refs: int, max_layers: int = 2048) -> int:
+def trace_layers(views: int, view_size, ref_size, refs: int, max_layers: int = MAX_VIEWS) -> int:
     """Attribute layers (each of the reference size) for the traced samples: room for
     TRACE_SHARE of the N x W x H pixels, at least TRACE_FLOOR of them (all of a rig that
     has fewer), within the texture-array layer limit."""
