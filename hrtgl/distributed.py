@@ -140,22 +140,9 @@ def frame_names(scene_name: str, frame: int, rig: Rig) -> tuple[str, str]:
 
 def job_params(job: Job) -> dict:
     """What a resumed batch must share with the one whose frames it keeps (JSON-normalized)."""
-    import json
-    from .output import file_sha256
-    scene, display, rig = job.scene, job.display, job.rig
-    source = Path(display.source) if display.source else None
-    params = {
-        "scene": str(Path(scene.path).resolve()),
-        "scene_sha256": file_sha256(scene.path) if Path(scene.path).is_file() else None,
-        "mesh_sha256": {str(o.mesh): file_sha256(o.mesh) for o in scene.objects
-                        if o.mesh is not None and Path(o.mesh).is_file()},
-        "display": display.name,
-        "display_sha256": file_sha256(source) if source is not None and source.is_file() else None,
-        "method": job.method, "fill": job.fill, "resolve": job.resolve, "quilt": job.quilt,
-        "rig": {"views": rig.views, "refs": rig.refs, "zero_parallax": rig.zero_parallax,
-                "viewing_angle": rig.viewing_angle, "spacing": rig.spacing, "view_size": list(rig.view_size)},
-    }
-    return json.loads(json.dumps(params))
+    from .output import input_params
+    return input_params(job.scene, job.display, job.rig, method=job.method, fill=job.fill, resolve=job.resolve,
+                        quilt=job.quilt)
 
 
 def recorded_frames(out: Path, params: dict, force: bool) -> dict[int, dict]:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from .. import __version__
 from ..errors import HrtglError
-from ..output import (file_sha256, make_quilt, prepare_out_dir, quilt_grid, quilt_name, refuse_overwrite,
+from ..output import (input_params, make_quilt, prepare_out_dir, quilt_grid, quilt_name, refuse_overwrite,
                       remove_stale_temps, verify_png, write_json, write_png)
 from ..renderer import Renderer
 from ..rig import resolve_rig
@@ -43,19 +43,8 @@ def output_names(scene_name: str, frame: int, frames: int, n: int, size) -> tupl
 
 def batch_params(args, scene, display, rig) -> dict:
     """What a resumed batch must share with the batch it continues (JSON-normalized)."""
-    meshes = {str(o.mesh): file_sha256(o.mesh) for o in scene.objects if o.mesh is not None and o.mesh.is_file()}
-    source = Path(display.source) if display.source else None
-    params = {
-        "scene": str(Path(scene.path).resolve()), "scene_sha256": file_sha256(scene.path), "mesh_sha256": meshes,
-        "display": display.name,
-        "display_sha256": file_sha256(source) if source is not None and source.is_file() else None,
-        "method": args.method, "fill": args.fill, "free_space": bool(args.free_space), "resolve": args.resolve,
-        "save_views": bool(args.save_views),
-        "fit": bool(getattr(args, "fit", False)),
-        "rig": {"views": rig.views, "refs": rig.refs, "zero_parallax": rig.zero_parallax,
-                "viewing_angle": rig.viewing_angle, "spacing": rig.spacing, "view_size": list(rig.view_size)},
-    }
-    return json.loads(json.dumps(params))
+    return input_params(scene, display, rig, method=args.method, fill=args.fill, free_space=bool(args.free_space),
+                        resolve=args.resolve, save_views=bool(args.save_views), fit=bool(getattr(args, "fit", False)))
 
 
 def verified_frames(out: Path, params: dict, names: dict, panel_shape, quilt_shape) -> tuple[dict, list, bool]:
