@@ -22,6 +22,23 @@ from .rig import (MAX_COORDINATE, MAX_REFS, MAX_TEXTURE_BYTES, MAX_VIEWS, Rig,  
 from .scene import Camera, Scene
 
 
+def camera_basis(camera: Camera) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(forward, right, up) float64 unit vectors of a centre camera: forward towards the
+    target, right = forward x up, up re-orthogonalized (every view shares them)."""
+    forward = np.subtract(camera.target, camera.position).astype(np.float64)
+    forward /= np.linalg.norm(forward)
+    right = np.cross(forward, camera.up)
+    right /= np.linalg.norm(right)
+    return forward, right, np.cross(right, forward)
+
+
+def view_depth(depth, near: float, far: float) -> np.ndarray:
+    """View depth z (float64) from reversed-Z window depth, the inverse of the projection's
+    depth row (CameraArray.projection); inf where the depth is 0 (nothing was drawn)."""
+    with np.errstate(divide="ignore"):
+        return np.where(depth > 0, near * far / (depth.astype(np.float64) * (far - near) + near), np.inf)
+
+
 def guard_pixels(rig: Rig, zpp_width: float, nearest_depth: float) -> int:
     """Guard band (pixels on each side) that lets the references cover their targets.
 
@@ -54,15 +71,9 @@ class CameraArray:
         self.camera = camera
         self.rig = rig
         self.guard = int(guard)
-        pos = np.asarray(camera.position, dtype=np.float64)
-        target = np.asarray(camera.target, dtype=np.float64)
-        forward = target - pos
-        forward /= np.linalg.norm(forward)
-        right = np.cross(forward, camera.up)
-        right /= np.linalg.norm(right)
-        up = np.cross(right, forward)
-        self.position, self.target = pos, target
-        self.forward, self.right, self.up = forward, right, up
+        self.position = np.asarray(camera.position, dtype=np.float64)
+        self.target = np.asarray(camera.target, dtype=np.float64)
+        self.forward, self.right, self.up = camera_basis(camera)
         w, h = rig.view_size
         self.aspect = w / h
         self.half_h = rig.zero_parallax * math.tan(math.radians(camera.fov_y) / 2.0)

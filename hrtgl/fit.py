@@ -84,7 +84,7 @@ def fit_scene(scene: Scene, display, meshes=None, **rig_overrides) -> tuple[Scen
     """The scene with d_h at its centre and scaled into the comfortable depth range (see the
     module docstring). ``rig_overrides``: views, view_size, viewing_angle, spacing, refs as for
     resolve_rig (zero_parallax is what --fit sets, so it may not be given)."""
-    from .cameras import CameraArray
+    from .cameras import CameraArray, camera_basis
     from .rig import resolve_rig
     if rig_overrides.get("zero_parallax") is not None:
         raise HrtglError("--fit sets the zero-parallax distance: give either --fit or --zero-parallax")
@@ -94,8 +94,7 @@ def fit_scene(scene: Scene, display, meshes=None, **rig_overrides) -> tuple[Scen
         meshes = [build_mesh(o) for o in scene.objects]
     cam = scene.camera
     center, radius = bounding_sphere(scene, meshes)
-    forward = np.subtract(cam.target, cam.position).astype(np.float64)
-    forward /= np.linalg.norm(forward)
+    forward = camera_basis(cam)[0]
     depth = float(forward @ (center - np.asarray(cam.position, np.float64)))
     if not depth > cam.near:
         raise HrtglError(f"{scene.path}: --fit: the scene's centre is at depth {depth:.4g}, not beyond the camera's "

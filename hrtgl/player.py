@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from . import gl
+from .cameras import camera_basis
 from .context import create_context
 from .errors import HrtglError
 from .methods import REGISTRY
@@ -459,11 +460,7 @@ class Player:
 
     def camera_axes(self, camera=None):
         """(right, forward) unit vectors of the centre camera, as the camera array computes them."""
-        cam = camera or self.renderer.scene.camera
-        forward = np.subtract(cam.target, cam.position).astype(np.float64)
-        forward /= np.linalg.norm(forward)
-        right = np.cross(forward, cam.up)
-        right /= np.linalg.norm(right)
+        forward, right, _ = camera_basis(camera or self.renderer.scene.camera)
         return right, forward
 
     def move_step(self, coarse: bool) -> float:

@@ -60,14 +60,9 @@ class DIBR(Method):
     def reference_depths(self) -> dict:
         """The shaded references' depth of the last frame: depth_raw (M, H, W) reversed-Z
         window depth and z (M, H, W) view depth (inf where nothing was drawn), rows top-down."""
-        import numpy as np
-
         from .. import gl
-        r = self.r
-        cam = r.scene.camera
+        from ..cameras import view_depth
+        cam = self.r.scene.camera
         refs = self.references()
         raw = gl.read_depth_array(refs.target.depth_glo, refs.size, refs.views)[:, ::-1]
-        with np.errstate(divide="ignore"):
-            z = np.where(raw > 0, cam.near * cam.far / (raw.astype(np.float64) * (cam.far - cam.near) + cam.near),
-                         np.inf)
-        return {"depth_raw": raw, "z": z}
+        return {"depth_raw": raw, "z": view_depth(raw, cam.near, cam.far)}

@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import gl
+from ..cameras import view_depth
 from ..rig import MAX_TEXTURE_BYTES
 from ..errors import HrtglError
 from .common import UNIT_REF_ATTRIBUTES, UNIT_REF_DEPTH, VIEW_BUFFER, defines, read_layers, set_uniform
@@ -75,10 +76,8 @@ class GBuffers:
         diffuse/specular (M,H,W,3) float, shininess (M,H,W), material (M,H,W) index.
         ``materials``: the scene's (K, 8) float32 material records."""
         raw = gl.read_depth_array(self.target.depth_glo, self.size, self.refs)[:, ::-1]
-        with np.errstate(divide="ignore"):
-            z = np.where(raw > 0, near * far / (raw.astype(np.float64) * (far - near) + near), np.inf)
         att = read_layers(self.attributes, np.uint32, 4)[:self.refs]
-        return {"depth_raw": raw, "z": z, **decode_attributes(att, materials)}
+        return {"depth_raw": raw, "z": view_depth(raw, near, far), **decode_attributes(att, materials)}
 
     def release(self):
         if self.target is not None:
