@@ -26,6 +26,7 @@ import numpy as np
 from .rig import MAX_TEXTURE_SIDE, MAX_VIEWS
 from .errors import HrtglError
 from .output import split_quilt
+from .stages.interleave import ColorInterleave, PanelMap, PanelTarget
 
 QUILT_NAME = re.compile(r"_qs(\d+)x(\d+)a(\d+(?:\.\d*)?|\.\d+)(?:_v(\d+))?", re.IGNORECASE)
 QUILT_SUFFIXES = (".png", ".jpg", ".jpeg", ".webp", ".bmp", ".tif", ".tiff")
@@ -133,14 +134,13 @@ class QuiltInterleaver:
 
     def __init__(self, ctx, display, programs=None):
         from .shaders import ProgramCache
-        from .stages.interleave import ColorInterleave, PanelMap
         self.ctx = ctx
         self.display = display
         self._own_programs = programs is None
         self.programs = programs if programs is not None else ProgramCache(ctx)
         self.colors = None
         self.shape = None
-        self._fbo = None
+        self.target = None   # the PanelTarget panel() draws into, made on first use
         self.panel_map = PanelMap(ctx, display)
         self.inter = ColorInterleave(ctx, self.programs)
 
@@ -170,21 +170,17 @@ class QuiltInterleaver:
         """(display height, display width, 3) uint8, rows top-down."""
         if views is not None:
             self.upload(views)
-        if self._fbo is None:
-            rb = self.ctx.renderbuffer(self.display.size, components=4)
-            self._fbo = (self.ctx.framebuffer(color_attachments=[rb]), rb)
-        self.render_to(self._fbo[0])
-        w, h = self.display.size
-        data = np.frombuffer(self._fbo[0].read(components=3, alignment=1), dtype=np.uint8)
-        return np.ascontiguousarray(data.reshape(h, w, 3)[::-1])
+        if self.target is None:
+            self.target = PanelTarget(self.ctx, self.display.size)
+        self.render_to(self.target.framebuffer)
+        return self.target.read()
 
     def release(self) -> None:
-        from .gl import release_framebuffer
         if self.inter is None:
             return
-        if self._fbo is not None:
-            release_framebuffer(self.ctx, *self._fbo)
-            self._fbo = None
+        if self.target is not None:
+            self.target.release()
+            self.target = None
         if self.colors is not None:
             self.colors.release()
             self.colors = None

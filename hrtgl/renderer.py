@@ -17,7 +17,6 @@ import numpy as np
 from .cameras import CameraArray, check_in_view, guard_pixels
 from .context import create_context, renderer_string
 from .display import Display
-from .gl import release_framebuffer
 from .errors import HrtglError
 from .methods import REGISTRY
 from .rig import DEFAULT_FILL, DEFAULT_RESOLVE, FILLS, RESOLVES, Rig, resolve_rig
@@ -26,7 +25,7 @@ from .shaders import ProgramCache
 from .stages.common import StageTimer, scene_defines
 from .stages.dense import key_layout
 from .stages.geometry import SceneGeometry
-from .stages.interleave import PanelMap
+from .stages.interleave import PanelMap, PanelTarget
 from .stages.shade import check_panel_pass, choose_panel_pass
 
 
@@ -70,7 +69,7 @@ class Renderer:
         self.scene_defs = scene_defines(scene)
         self._stages: dict[str, tuple] = {}
         self._methods: dict[str, object] = {}
-        self._panel_fbo = None
+        self._panel = None        # the PanelTarget panel() draws into, made on first use
         self._ready = None
         self.rig = None
         self.view_buffer = self.ref_buffer = None
@@ -201,13 +200,12 @@ class Renderer:
     def panel_framebuffer(self):
         """The offscreen framebuffer of the panel's size that panel() renders into (for
         timing render_to without a readback)."""
-        return self._panel_target()
+        return self._panel_target().framebuffer
 
-    def _panel_target(self):
-        if self._panel_fbo is None:
-            rb = self.ctx.renderbuffer(self.display.size, components=4)
-            self._panel_fbo = (self.ctx.framebuffer(color_attachments=[rb]), rb)
-        return self._panel_fbo[0]
+    def _panel_target(self) -> PanelTarget:
+        if self._panel is None:
+            self._panel = PanelTarget(self.ctx, self.display.size)
+        return self._panel
 
     # ----------------------------------------------------------------- frames
     def _prepare(self, frame: int, method: str) -> None:
@@ -228,12 +226,10 @@ class Renderer:
 
     def panel(self, frame: int = 0, method: str | None = None) -> np.ndarray:
         """The interleaved panel image: (display height, display width, 3) uint8, rows top-down."""
-        fbo = self._panel_target()
-        self.render_to(fbo, frame, method)
+        target = self._panel_target()
+        self.render_to(target.framebuffer, frame, method)
         with self.timer.stage("readback"):
-            w, h = self.display.size
-            data = np.frombuffer(fbo.read(components=3, alignment=1), dtype=np.uint8)
-        return np.ascontiguousarray(data.reshape(h, w, 3)[::-1])
+            return target.read()
 
     def views(self, frame: int = 0, method: str | None = None) -> np.ndarray:
         """Every view, shaded: (N, H, W, 3) uint8, rows top-down. For HRT these are the
@@ -263,9 +259,9 @@ class Renderer:
             return
         for name in reversed(list(self._stages)):
             self._stages.pop(name)[1].release()
-        if self._panel_fbo is not None:
-            release_framebuffer(self.ctx, *self._panel_fbo)
-        self._panel_fbo = None
+        if self._panel is not None:
+            self._panel.release()
+        self._panel = None
         for buf in (self.view_buffer, self.ref_buffer):
             if buf is not None:
                 buf.release()

@@ -1,13 +1,15 @@
 """Stage 4: the subpixel -> view map (Eq. 11) on the GPU, and interleaving of colour views.
 
-The map's tables (hrtgl/display.py) are uploaded once per display; the fused
+The map's tables (hrtgl/viewmap.py) are uploaded once per display; the fused
 HRT pass (shade.py) and the colour interleave pass here both read them
-through glsl/common_interleave.glsl.
+through glsl/common_interleave.glsl. PanelTarget is the offscreen panel that
+the Renderer and the quilt interleaver draw into and read back.
 """
 from __future__ import annotations
 
 import numpy as np
 
+from ..gl import release_framebuffer
 from .common import COL_PHASE_BUFFER, ROW_PHASE_BUFFER, UNIT_VIEW_COLORS, defines, set_uniform
 
 
@@ -32,6 +34,27 @@ class PanelMap:
             self.col.release()
             self.row.release()
             self.col = self.row = None
+
+
+class PanelTarget:
+    """An offscreen framebuffer of the panel's size (an RGBA8 renderbuffer) and its readback."""
+
+    def __init__(self, ctx, size: tuple[int, int]):
+        self.ctx = ctx
+        self.size = (int(size[0]), int(size[1]))
+        self.renderbuffer = ctx.renderbuffer(self.size, components=4)
+        self.framebuffer = ctx.framebuffer(color_attachments=[self.renderbuffer])
+
+    def read(self) -> np.ndarray:
+        """What was drawn: (height, width, 3) uint8, rows top-down."""
+        w, h = self.size
+        data = np.frombuffer(self.framebuffer.read(components=3, alignment=1), dtype=np.uint8)
+        return np.ascontiguousarray(data.reshape(h, w, 3)[::-1])
+
+    def release(self) -> None:
+        if self.framebuffer is not None:
+            release_framebuffer(self.ctx, self.framebuffer, self.renderbuffer)
+            self.framebuffer = self.renderbuffer = None
 
 
 class ColorInterleave:
