@@ -51,6 +51,7 @@ from pathlib import Path
 
 from .viewmap import MAX_PANEL, SUBPIXEL_ORDERS, Display
 from .errors import HrtglError
+from .infile import check_file, read_file
 
 DEFAULT_VIEWS = 48          # an 8x6 quilt; a calibration does not say
 DEFAULT_REFS = 4
@@ -156,12 +157,9 @@ def parse_calibration(data, path="visual.json") -> Calibration:
 
 def read_calibration(path) -> Calibration:
     path = Path(path)
-    if not path.is_file():
-        raise HrtglError(f"{path}: Looking Glass calibration file not found")
+    check_file(path, "Looking Glass calibration")
     try:
-        text = path.read_bytes().decode("utf-8-sig")
-    except PermissionError:
-        raise HrtglError(f"{path}: Looking Glass calibration file is not readable (permission denied)") from None
+        text = read_file(path, "Looking Glass calibration").decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         raise HrtglError(f"{path}: Looking Glass calibration is not UTF-8 text ({exc.reason})") from None
     try:

@@ -16,6 +16,7 @@ import numpy as np
 
 from . import procedural
 from .errors import HrtglError
+from .infile import check_file, read_file
 from .scene import SceneObject
 
 # Limits on untrusted mesh files. A file is parsed in a forked child process with
@@ -195,29 +196,13 @@ def parse_mesh_parts(path, memory: int | None = None, seconds: float | None = No
 def _load_file(obj: SceneObject):
     """The object's mesh file flattened (parse_mesh_parts), with the file checked before parsing."""
     path = obj.mesh
-    try:
-        found, is_file = path.exists(), path.is_file()
-        size = path.stat().st_size if is_file else 0
-    except PermissionError:   # a folder on the way cannot be searched
-        raise HrtglError(f"{path}: mesh file is not readable (permission denied)") from None
-    except OSError as exc:
-        raise HrtglError(f"{path}: cannot read mesh file: {exc.strerror or exc}") from None
-    if not found:
-        raise HrtglError(f"{path}: mesh file not found (object '{obj.name}')")
-    if not is_file:
-        raise HrtglError(f"{path}: mesh path is not a file (object '{obj.name}')")
+    size = check_file(path, "mesh", f" (object '{obj.name}')")
     if size == 0:
         raise HrtglError(f"{path}: mesh file is empty (object '{obj.name}')")
     if size > MAX_MESH_BYTES:
         raise HrtglError(f"{path}: mesh file is {size:,} bytes, over the {MAX_MESH_BYTES:,}-byte limit "
                          f"(object '{obj.name}')")
-    try:
-        with open(path, "rb") as f:
-            f.read(1)
-    except PermissionError:
-        raise HrtglError(f"{path}: mesh file is not readable (permission denied)") from None
-    except OSError as exc:
-        raise HrtglError(f"{path}: cannot read mesh file: {exc.strerror or exc}") from None
+    read_file(path, "mesh", 1)   # readable, before a parser process opens it
     flat = parse_mesh_parts(path)
     if len(flat["faces"]) == 0:
         raise HrtglError(f"{path}: mesh has no triangles (object '{obj.name}')")

@@ -6,28 +6,16 @@ import tomllib
 from pathlib import Path
 
 from .errors import HrtglError
+from .infile import check_file, read_file
 
 
 def load_toml(path: Path, what: str) -> dict:
     path = Path(path)
+    check_file(path, what)
     try:
-        found, is_file = path.exists(), path.is_file()
-    except PermissionError:   # a folder on the way cannot be searched
-        raise HrtglError(f"{path}: {what} file is not readable (permission denied)") from None
-    except OSError as exc:
-        raise HrtglError(f"{path}: cannot read {what} file: {exc.strerror or exc}") from None
-    if not found:
-        raise HrtglError(f"{path}: {what} file not found")
-    if not is_file:
-        raise HrtglError(f"{path}: {what} path is not a file")
-    try:
-        text = path.read_bytes().decode("utf-8")
-    except PermissionError:
-        raise HrtglError(f"{path}: {what} file is not readable (permission denied)") from None
+        text = read_file(path, what).decode("utf-8")
     except UnicodeDecodeError as exc:
         raise HrtglError(f"{path}: {what} file is not UTF-8 text ({exc.reason} at byte {exc.start})") from None
-    except OSError as exc:
-        raise HrtglError(f"{path}: cannot read {what} file: {exc.strerror}") from None
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
