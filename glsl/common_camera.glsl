@@ -20,6 +20,13 @@ float view_offset(int n) {
     return (float(n) - 0.5 * float(n_views - 1)) * spacing;
 }
 
+// The disparity term (hrtgl/cameras.py disparity_px): between cameras dx apart a point at view
+// depth z shifts by dx * parallax(z) in ZPP units (times W / w_zpp for pixels); 0 on the ZPP,
+// 1 at infinity. Callers multiply in the order (dx * parallax(z)) * px_per_unit, as written before.
+float parallax(float z) {
+    return 1.0 - zero_parallax / z;
+}
+
 vec3 view_eye(int n) {
     return cam_position + cam_right * view_offset(n);
 }

@@ -70,8 +70,7 @@ DenseKeys dense_keys_at(int view, ivec2 px) {
 DensePartner dense_partner(DenseKeys k, int view, ivec2 px, float za) {
     DensePartner p;
     // sub-pixel position of this pixel's centre in reference A's row
-    float shift = (view_offset(view) - view_offset(ref_view[min(k.a.z, N_REFS - 1)])) * (1.0 - zero_parallax / za)
-                * px_per_unit;
+    float shift = (view_offset(view) - view_offset(ref_view[min(k.a.z, N_REFS - 1)])) * parallax(za) * px_per_unit;
     p.delta = (float(px.x) + 0.5 - shift) - (float(k.a.x - ref_guard) + 0.5);
     int xb = k.hole ? k.b_hole.x : k.a.x + (p.delta >= 0.0 ? 1 : -1);
     p.b = k.traced ? k.a : ivec3(clamp(xb, 0, ref_size.x - 1), px.y, k.hole ? k.b_hole.z : k.a.z);

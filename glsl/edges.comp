@@ -42,7 +42,7 @@ void main() {
     bool a_drawn, b_drawn;
     float za = ref_z(a, a_drawn);
     // where this pixel's centre lies in A's row (nothing drawn moves as if infinitely far)
-    float factor = a_drawn ? (1.0 - zero_parallax / za) * px_per_unit : px_per_unit;
+    float factor = a_drawn ? parallax(za) * px_per_unit : px_per_unit;
     float shift = (view_offset(g.z) - view_offset(ref_view[ref])) * factor;
     float delta = (float(g.x) + 0.5 - shift) - (float(a.x - ref_guard) + 0.5);
     // a centre on its sample's centre (a view at a reference) shows what that reference

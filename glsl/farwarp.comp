@@ -46,7 +46,7 @@ bool any_marked(int x0, int x1) {   // in [x0, x1]
 }
 
 float shift_factor(float z) {   // FREE_INF (nothing drawn) moves as if infinitely far
-    return z >= FREE_INF ? px_per_unit : (1.0 - zero_parallax / z) * px_per_unit;
+    return z >= FREE_INF ? px_per_unit : parallax(z) * px_per_unit;
 }
 
 void main() {
@@ -78,7 +78,7 @@ void main() {
                 float d = texelFetch(ref_depth, ivec3(c, y, r), 0).r;
                 bool background = d <= 0.0;
                 float z = background ? far_plane : linear_depth(d, near_plane, far_plane);
-                float factor = background ? px_per_unit : (1.0 - zero_parallax / z) * px_per_unit;
+                float factor = background ? px_per_unit : parallax(z) * px_per_unit;
                 float center = float(c - ref_guard) + 0.5;
                 float x = floor(center + (view_offset(v) - x_ref) * factor);
                 if (!(x >= float(xa) && x < float(xb)) || !is_marked(int(x))) continue;   // also rejects NaN

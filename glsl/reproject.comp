@@ -58,7 +58,7 @@ void main() {
     bool background = d <= 0.0;
     float z = background ? far_plane : linear_depth(d, near_plane, far_plane);
     // Nothing drawn = infinitely far: it moves with the full camera shift.
-    factor = background ? px_per_unit : (1.0 - zero_parallax / z) * px_per_unit;
+    factor = background ? px_per_unit : parallax(z) * px_per_unit;
     dbin = background ? DEPTH_MAX : depth_bin(z, near_plane, far_plane);
     x_ref = view_offset(ref_view[g.z]);
     center = float(g.x - ref_guard) + 0.5;

@@ -36,7 +36,7 @@ vec3 texture_color_from_references(int n, ivec2 px, float z, vec3 fallback) {
     vec3 color = fallback;
     int best = 1 << 30;
     for (int r = 0; r < N_REFS; ++r) {
-        float shift = (view_offset(n) - view_offset(ref_view[r])) * (1.0 - zero_parallax / z) * px_per_unit;
+        float shift = (view_offset(n) - view_offset(ref_view[r])) * parallax(z) * px_per_unit;
         int x = int(floor(float(px.x) + 0.5 - shift)) + ref_guard;
         if (x < 0 || x >= ref_size.x) continue;
         uvec4 s = texelFetch(ref_attributes, ivec3(x, px.y, r), 0);
