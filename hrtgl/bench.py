@@ -843,11 +843,22 @@ CHARTS = [("speed-accuracy", "frame time vs mean PSNR, Pareto front"), ("table3"
 COLORS = {"hrt": "tab:blue", "dibr": "tab:orange", "ecvir": "tab:green", "brt": "tab:red"}
 
 
-def draw_charts(data: dict, out: Path) -> list[Path]:
-    """Every chart whose data exist, as PNG files in ``out``; returns their paths."""
-    import matplotlib
+def pyplot():
+    """matplotlib.pyplot on the Agg backend; HrtglError naming the extra where matplotlib is
+    not installed (rendering and playing do not need it)."""
+    try:
+        import matplotlib
+    except ImportError:
+        raise HrtglError("hrtgl bench draws its charts with matplotlib, which is not installed: "
+                         "pip install 'hrtgl[bench]'") from None
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    return plt
+
+
+def draw_charts(data: dict, out: Path) -> list[Path]:
+    """Every chart whose data exist, as PNG files in ``out``; returns their paths."""
+    plt = pyplot()
 
     summary = summarize(data)
     foot = machine_line(data)

@@ -187,6 +187,17 @@ def pending_frames(job: Job, frames: range, out: Path, force: bool,
     return todo, done
 
 
+def dask_distributed():
+    """The dask.distributed module; HrtglError naming the extra where it is not installed
+    (rendering and playing do not need it)."""
+    try:
+        import dask.distributed
+    except ImportError:
+        raise HrtglError("hrtgl batch needs dask[distributed], which is not installed: "
+                         "pip install 'hrtgl[batch]'") from None
+    return dask.distributed
+
+
 def _local_cluster(workers: int):
     from dask.distributed import LocalCluster
     env = {}
@@ -199,10 +210,7 @@ def _local_cluster(workers: int):
 
 def connect(scheduler: str | None, workers: int):
     """(client, cluster or None). With a scheduler address, wait until ``workers`` workers joined."""
-    try:
-        from dask.distributed import Client
-    except ImportError:
-        raise HrtglError("hrtgl batch needs dask[distributed] (pip install 'dask[distributed]')") from None
+    Client = dask_distributed().Client
     if scheduler is None:
         cluster = _local_cluster(workers)
         return Client(cluster), cluster
@@ -230,6 +238,7 @@ def run_batch(job: Job, frames: range, out: Path, *, scheduler: str | None = Non
     import hashlib
     from tqdm import tqdm
     from .output import atomic_write_bytes, prepare_out_dir, remove_stale_temps, write_json
+    dask_distributed()   # before the output folder is made
     out = prepare_out_dir(out)
     params = job_params(job)
     recorded = recorded_frames(out, params, force)

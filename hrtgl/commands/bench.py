@@ -85,6 +85,7 @@ def add_parser(sub):
 def run(args) -> int:
     from .. import bench
     from ..methods import REGISTRY
+    bench.pyplot()   # the charts' matplotlib (the bench extra), before anything is measured
     for m in args.methods or ():
         if m not in REGISTRY:
             raise HrtglError(f"--methods {m}: must be one of {', '.join(REGISTRY)}")
