@@ -1,12 +1,10 @@
-"""One EGL context for the whole test session; every test starts and ends without a GL error."""
+"""One EGL context for the whole test session; every test starts and ends without a GL
+error, on that context and on every context the test makes itself."""
 from __future__ import annotations
 
-from pathlib import Path
-
-import numpy as np
 import pytest
 
-from helpers import ROOT, SCENES  # noqa: F401
+from helpers import SCENES
 
 
 @pytest.fixture(scope="session")
@@ -18,15 +16,41 @@ def ctx():
 
 
 @pytest.fixture(autouse=True)
-def _gl_error_check(request):
-    """Assert ctx.error == GL_NO_ERROR before and after each test that uses the context."""
-    if "ctx" not in request.fixturenames:
-        yield
-        return
-    context = request.getfixturevalue("ctx")
-    assert context.error == "GL_NO_ERROR", "GL error left by an earlier test"
+def _gl_error_check(request, monkeypatch):
+    """Assert ctx.error == GL_NO_ERROR before and after each test that uses the session
+    context, and on each context the test creates (a Renderer's own, e.g. in an in-process
+    CLI run): when it is released, and at the end of the test for those still open."""
+    import moderngl
+    made = []       # [context, its GL error when released (None while open)]
+
+    def tracked(create):
+        def make(*args, **kwargs):
+            new = create(*args, **kwargs)
+            if any(entry[0] is new for entry in made):   # create_standalone_context calls create_context
+                return new
+            entry = [new, None]
+            release = new.release
+
+            def checked_release():
+                if entry[1] is None:
+                    entry[1] = new.error
+                release()
+            new.release = checked_release
+            made.append(entry)
+            return new
+        return make
+
+    # hrtgl.context.create_context calls these through the module: every context is seen
+    monkeypatch.setattr(moderngl, "create_standalone_context", tracked(moderngl.create_standalone_context))
+    monkeypatch.setattr(moderngl, "create_context", tracked(moderngl.create_context))
+    context = request.getfixturevalue("ctx") if "ctx" in request.fixturenames else None
+    if context is not None:
+        assert context.error == "GL_NO_ERROR", "GL error left by an earlier test"
     yield
-    assert context.error == "GL_NO_ERROR", "GL error raised by this test"
+    if context is not None:
+        assert context.error == "GL_NO_ERROR", "GL error raised by this test"
+    errors = [entry[1] if entry[1] is not None else entry[0].error for entry in made]
+    assert all(e == "GL_NO_ERROR" for e in errors), f"GL error on a context this test made: {errors}"
 
 
 @pytest.fixture(scope="session")
@@ -41,42 +65,3 @@ def knot():
     return load_scene(SCENES / "knot.toml")
 
 
-def write_scene(tmp_path: Path, text: str, name: str = "scene.toml") -> Path:
-    path = tmp_path / name
-    path.write_text(text)
-    return path
-
-
-MINIMAL_SCENE = """
-[camera]
-position = [0.0, 0.0, 5.0]
-target = [0.0, 0.0, 0.0]
-fov_y = 40.0
-near = 0.5
-far = 50.0
-
-[[lights]]
-position = [3.0, 3.0, 5.0]
-
-[[objects]]
-primitive = "icosphere"
-params = { radius = 1.0, subdivisions = 3 }
-[objects.material]
-diffuse = [0.8, 0.4, 0.2]
-"""
-
-
-def interleave_reference(display, views):
-    """numpy twin of the colour interleave (glsl/interleave.frag, common_interleave.glsl):
-    each subpixel takes its channel from its view's pixel under the subpixel's centre."""
-    n, h, w, _ = views.shape
-    W, H = display.size
-    vmap = display.view_map(n).reshape(H, W, 3)
-    y_gl = (H - 1 - np.arange(H))[:, None, None]
-    x = np.arange(W)[None, :, None]
-    i = np.arange(3)[None, None, :]
-    px = np.clip(np.floor((x + (i + 0.5) / 3.0) * w / W).astype(int), 0, w - 1)
-    py = np.clip(np.floor((y_gl + 0.5) * h / H).astype(int), 0, h - 1)
-    row = h - 1 - py                                   # view rows top-down
-    return views[vmap, np.broadcast_to(row, vmap.shape), np.broadcast_to(px, vmap.shape),
-                 np.broadcast_to(i, vmap.shape)]

@@ -11,8 +11,6 @@ width 0 and 99999, negative period, unknown [lens] key, unknown profile, --views
 """
 from __future__ import annotations
 
-import io
-import json
 import os
 import signal
 import subprocess
@@ -24,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import MINIMAL_SCENE, ROOT, SCENES
+from helpers import MINIMAL_SCENE, ROOT, SCENES, cli_in_child, unprivileged
 from hrtgl import meshes
 from hrtgl.cli import main
 from hrtgl.errors import HrtglError
@@ -426,44 +424,6 @@ def test_mesh_limits_are_clear_errors(tmp_path, monkeypatch):
 
 
 # ---------------------------------------------------------------- unreadable files (also as root)
-
-
-def unprivileged(fn) -> dict:
-    """Run fn() in a forked child without root's file-permission override (uid nobody when
-    run as root); returns what fn returned (a JSON-able dict). The child makes no GL calls."""
-    r, w = os.pipe()
-    pid = os.fork()
-    if pid == 0:
-        try:
-            os.close(r)
-            if os.geteuid() == 0:
-                os.setgroups([])
-                os.setgid(65534)
-                os.setuid(65534)
-            result = fn()
-        except BaseException as exc:
-            result = {"crash": repr(exc)}
-        os.write(w, json.dumps(result).encode())
-        os._exit(0)
-    os.close(w)
-    with os.fdopen(r) as f:
-        data = f.read()
-    os.waitpid(pid, 0)
-    return json.loads(data)
-
-
-def cli_in_child(argv) -> dict:
-    err = io.StringIO()
-    old = sys.stderr
-    sys.stderr = err
-    try:
-        try:
-            rc = main([str(a) for a in argv])
-        except SystemExit as exc:
-            rc = exc.code
-    finally:
-        sys.stderr = old
-    return {"rc": rc, "err": err.getvalue()}
 
 
 @pytest.fixture

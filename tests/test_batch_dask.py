@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from conftest import ROOT, SCENES
+from helpers import ROOT, SCENES
 from hrtgl import distributed
 from hrtgl.rig import resolve_rig
 from hrtgl.distributed import Job, frame_names, parse_frames, pending_frames, png_is_complete, run_batch

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from conftest import ROOT, SCENES
+from helpers import ROOT, SCENES
 from hrtgl import bench
 from hrtgl.errors import HrtglError
 

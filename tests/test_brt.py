@@ -5,7 +5,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from conftest import SCENES, write_scene
+from helpers import SCENES, write_scene
 from hrtgl import bvh
 from hrtgl.display import load_display
 from hrtgl.gl import release_framebuffer

@@ -7,7 +7,7 @@ import sys
 import numpy as np
 from PIL import Image
 
-from conftest import SCENES
+from helpers import SCENES
 
 
 def hrtgl(*args, cwd):
@@ -77,7 +77,7 @@ def test_bad_input_one_line(tmp_path):
 def test_installed_package_is_complete():
     """Every subpackage of the source tree is listed in setup.cfg (a plain pip install ships it)."""
     import configparser
-    from conftest import ROOT
+    from helpers import ROOT
     cfg = configparser.ConfigParser()
     cfg.read(ROOT / "setup.cfg")
     listed = set(cfg["options"]["packages"].split())

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from conftest import SCENES, interleave_reference
+from helpers import SCENES, interleave_reference
 from hrtgl.commands.compare import compare_frame
 from hrtgl.metrics import psnr_per_view
 from hrtgl.renderer import Renderer

@@ -4,42 +4,10 @@ import math
 import numpy as np
 import pytest
 
+from helpers import eq11_reference, profile, render_map
 from hrtgl.display import load_display, _parse
-from hrtgl.viewmap import EPS
 from hrtgl.errors import HrtglError
 from hrtgl.tomlread import Table
-
-
-def eq11_reference(width, height, n_views, period, slant, offset, invert=False, rows=None):
-    """Paper Eq. 11 as the method notes fix it, in float64, written independently:
-    v = frac((k + offset - 3 l tan(alpha)) / P) * N, view = floor(v) (EPS for boundaries)."""
-    k = np.arange(3 * width, dtype=np.float64)[None, :]
-    l = (np.arange(height, dtype=np.float64) if rows is None else np.asarray(rows, np.float64))[:, None]
-    v = np.mod((k + offset - slant * l) / period, 1.0)
-    if invert:
-        v = 1.0 - v
-    return np.mod(np.floor(v * n_views + EPS), n_views).astype(np.int64)
-
-
-def profile(tmp_path, period=4.0, slant=0.25, offset=0.0, invert=False, w=40, h=24, views=16):
-    text = f"""
-name = "t"
-[panel]
-width = {w}
-height = {h}
-[lens]
-period_subpixels = {period}
-slant_subpixels_per_row = {slant}
-offset_subpixels = {offset}
-invert = {str(invert).lower()}
-[views]
-count = {views}
-viewing_angle = 20.0
-view_size = [32, 24]
-"""
-    path = tmp_path / "p.toml"
-    path.write_text(text)
-    return load_display(path)
 
 
 @pytest.mark.parametrize("period,slant,offset,invert,n", [
@@ -48,31 +16,6 @@ view_size = [32, 24]
 def test_tables_match_eq11(tmp_path, period, slant, offset, invert, n):
     d = profile(tmp_path, period, slant, offset, invert)
     assert np.array_equal(d.view_map(n), eq11_reference(d.width, d.height, n, period, slant, offset, invert))
-
-
-def render_map(ctx, display, n):
-    """Run the GPU interleave pass on views whose pixels hold their view index."""
-    from hrtgl.gl import release_framebuffer
-    from hrtgl.shaders import ProgramCache
-    from hrtgl.stages.interleave import ColorInterleave, PanelMap
-    programs = ProgramCache(ctx)
-    w, h = display.view_size
-    data = np.zeros((n, h, w, 4), np.uint8)
-    data[..., :3] = np.arange(n, dtype=np.uint8)[:, None, None, None]
-    colors = ctx.texture_array((w, h, n), 4, data.tobytes())
-    colors.filter = (0x2600, 0x2600)
-    panel_map = PanelMap(ctx, display)
-    inter = ColorInterleave(ctx, programs)
-    rb = ctx.renderbuffer(display.size, 4)
-    fbo = ctx.framebuffer([rb])
-    inter.render(fbo, panel_map, colors, n, (w, h))
-    out = np.frombuffer(fbo.read(components=3, alignment=1), np.uint8).reshape(display.height, display.width, 3)
-    release_framebuffer(ctx, fbo, rb)
-    colors.release()
-    inter.release()
-    panel_map.release()
-    programs.release()
-    return out[::-1].reshape(display.height, 3 * display.width).astype(np.int64)
 
 
 @pytest.mark.parametrize("period,slant,offset,invert,n", [
@@ -85,11 +28,25 @@ def test_gpu_interleave_exact(ctx, tmp_path, period, slant, offset, invert, n):
 def test_default_profile_shares_equal():
     d = load_display("seed-8k")
     assert (d.width, d.height, d.views) == (7680, 4320, 100)
-    counts = np.zeros(d.views, np.int64)
-    for start in range(0, d.height, 480):
-        rows = np.arange(start, min(start + 480, d.height))
-        counts += np.bincount(eq11_reference(d.width, d.height, d.views, d.period, d.slant, d.offset,
-                                             rows=rows).ravel(), minlength=d.views)
+    # The phase steps by slant / period per row, so the map repeats every period / slant rows
+    # (100): the panel's counts are 43 periods plus the last 20 rows. That repetition is what
+    # lets rows be sampled instead of all 4,320 computed; it is checked, exactly, on every row
+    # next to a wrap point (each period's first and last), the last rows, and a spread of rows.
+    per = round(d.period / abs(d.slant))
+    assert math.isclose(per * abs(d.slant), d.period) and d.height > per
+
+    def view_map(rows):
+        return eq11_reference(d.width, d.height, d.views, d.period, d.slant, d.offset, rows=rows)
+
+    period = view_map(np.arange(per))
+    tail = np.arange(d.height - d.height % per, d.height)                  # the partial period at the bottom
+    wraps = np.arange(per, d.height, per)
+    sample = np.unique(np.r_[wraps - 1, wraps, tail, np.arange(0, d.height, 97), d.height - 1])
+    for chunk in np.array_split(sample, max(1, len(sample) // 64)):
+        assert np.array_equal(view_map(chunk), period[chunk % per]), chunk
+    counts = (d.height // per) * np.bincount(period.ravel(), minlength=d.views) \
+        + np.bincount(period[tail % per].ravel(), minlength=d.views)
+    assert counts.sum() == 3 * d.width * d.height
     share = counts / counts.sum()
     assert np.all(np.abs(share - 0.01) <= 0.01 * 0.01), (share.min(), share.max())
     assert math.isclose(d.viewing_angle, 49.97, abs_tol=0.05)

@@ -3,7 +3,7 @@ import math
 
 import numpy as np
 
-from conftest import write_scene
+from helpers import write_scene
 from hrtgl.rig import spacing_from_angle
 from hrtgl.renderer import Renderer
 from hrtgl.scene import load_scene

@@ -2,8 +2,7 @@
 import numpy as np
 import pytest
 
-from conftest import SCENES, write_scene
-from helpers import unchecked_rig
+from helpers import SCENES, unchecked_rig, write_scene
 from hrtgl import gl
 from hrtgl.cameras import CameraArray
 from hrtgl.rig import spacing_from_angle

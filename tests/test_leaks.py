@@ -6,7 +6,7 @@ import itertools
 
 import pytest
 
-from conftest import SCENES
+from helpers import SCENES
 from hrtgl import gl, sweeps
 from hrtgl.cli import main
 from hrtgl.errors import GLStageError

@@ -11,7 +11,7 @@ from hrtgl.viewmap import EPS
 from hrtgl.errors import HrtglError
 from hrtgl.lookingglass import (Calibration, calibration_from_display, display_from_calibration, eq11_toml,
                                 load_visual_json, parse_calibration, write_visual_json)
-from test_display import eq11_reference, profile, render_map
+from helpers import eq11_reference, profile, render_map
 
 
 def lg_reference(cal: Calibration, n_views: int) -> np.ndarray:

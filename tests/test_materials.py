@@ -9,7 +9,7 @@ from PIL import Image
 from trimesh.transformations import rotation_matrix, translation_matrix
 from trimesh.visual.material import PBRMaterial
 
-from conftest import SCENES, write_scene
+from helpers import SCENES, write_scene
 from hrtgl.cameras import CameraArray
 from hrtgl.rig import resolve_rig
 from hrtgl.errors import HrtglError

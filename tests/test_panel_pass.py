@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import SCENES, interleave_reference
+from helpers import SCENES, interleave_reference
 from hrtgl.errors import HrtglError
 from hrtgl.renderer import Renderer
 from hrtgl.scene import load_scene

@@ -7,13 +7,8 @@ Mesa llvmpipe, so the window's framebuffer must equal the headless panel exactly
 from __future__ import annotations
 
 import json
-import os
-import select
-import shutil
 import subprocess
 import sys
-import tempfile
-from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
 
@@ -22,7 +17,7 @@ import pytest
 from PIL import Image
 
 import hrtgl
-from conftest import SCENES
+from helpers import SCENES, x_env, xvfb
 from hrtgl.rig import MAX_VIEWS, Rig
 from hrtgl.display import load_display
 from hrtgl.methods import REGISTRY
@@ -31,7 +26,6 @@ from hrtgl.player import (ANGLE_COARSE, ANGLE_FINE, D_H_COARSE, D_H_FINE, MOVE_C
 from hrtgl.renderer import Renderer
 
 DRIVER = Path(__file__).resolve().parent / "player_driver.py"
-SOURCES = Path(hrtgl.__file__).resolve().parent.parent   # the hrtgl this session imports
 PANEL = (384, 288)                                        # test-small
 
 LIMIT_PROFILE = """
@@ -49,44 +43,6 @@ viewing_angle = 20.0
 view_size = [16, 16]
 refs = 4
 """
-
-
-@contextmanager
-def xvfb(width: int, height: int):
-    """An Xvfb server with one WxHx24 screen on a free display number; yields ':N'.
-    -noreset: an X server resets when its last client disconnects, and a client connecting
-    during the reset is refused (the robust scenario closes one player and opens another)."""
-    exe = shutil.which("Xvfb")
-    if exe is None:
-        pytest.fail("Xvfb is not installed: the player tests need it (tools/setup installs the Debian "
-                    "package xvfb)")
-    read_fd, write_fd = os.pipe()
-    log = tempfile.TemporaryFile()
-    proc = subprocess.Popen([exe, "-displayfd", str(write_fd), "-screen", "0", f"{width}x{height}x24",
-                             "-nolisten", "tcp", "-noreset"], pass_fds=(write_fd,), stdout=log, stderr=log)
-    os.close(write_fd)
-    try:
-        ready, _, _ = select.select([read_fd], [], [], 30)
-        number = os.read(read_fd, 64).decode().strip() if ready else ""
-        if not number.isdigit():
-            log.seek(0)
-            pytest.fail(f"Xvfb did not start: {log.read().decode(errors='replace')[-500:]}")
-        yield f":{number}"
-    finally:
-        os.close(read_fd)
-        proc.terminate()
-        try:
-            proc.wait(10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-        log.close()
-
-
-def x_env(display: str) -> dict:
-    env = dict(os.environ, DISPLAY=display, PYTHONPATH=str(SOURCES))
-    env.pop("WAYLAND_DISPLAY", None)
-    return env
 
 
 def drive(scenario: str, out: Path, screen=PANEL, profile="test-small"):

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from conftest import ROOT, SCENES, interleave_reference
+from helpers import ROOT, SCENES, interleave_reference
 from hrtgl.errors import HrtglError
 from hrtgl.output import make_quilt, quilt_grid, quilt_name
 from hrtgl.quilts import (QuiltInterleaver, QuiltPlayback, QuiltSequence, load_quilt, parse_quilt_name,
@@ -150,7 +150,7 @@ def test_render_quilt_then_interleave_cli(tmp_path):
 def test_play_quilts_in_a_window(tmp_path, small_display):
     """hrtgl play --quilts under Xvfb: the panels it shows (--record) are the quilts interleaved,
     frame after frame, looping."""
-    from test_player import x_env, xvfb
+    from helpers import x_env, xvfb
     rng = np.random.default_rng(4)
     seqs = [rng.integers(0, 256, (8, 24, 32, 3), dtype=np.uint8) for _ in range(3)]
     (tmp_path / "q").mkdir()

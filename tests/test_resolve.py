@@ -3,7 +3,7 @@ unproven background, silhouettes) are traced against the scene's BVH."""
 import numpy as np
 import pytest
 
-from conftest import MINIMAL_SCENE, SCENES, write_scene
+from helpers import MINIMAL_SCENE, SCENES, write_scene
 from hrtgl.errors import HrtglError
 from hrtgl.metrics import psnr_per_view
 from hrtgl.renderer import Renderer

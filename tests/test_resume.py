@@ -18,9 +18,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from conftest import ROOT, SCENES
+from helpers import ROOT, SCENES
 from hrtgl.cli import main
-from test_bad_input import cli_in_child, unprivileged
+from helpers import cli_in_child, unprivileged
 
 FRAMES = 8
 ARGS = ["render", SCENES / "knot.toml", "--display", "test-small", "--views", "4", "--view-size", "64x48"]

@@ -1,7 +1,7 @@
 """Scene loading: the shipped scenes, and clear errors naming file and key."""
 import pytest
 
-from conftest import MINIMAL_SCENE, SCENES, write_scene
+from helpers import MINIMAL_SCENE, SCENES, write_scene
 from hrtgl.errors import HrtglError
 from hrtgl.meshes import build_mesh
 from hrtgl.scene import load_scene

@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import SCENES
+from helpers import SCENES
 from hrtgl import sweeps
 from hrtgl.metrics import psnr
 from hrtgl.renderer import Renderer

@@ -9,7 +9,7 @@ scenes: tools/failure_sweeps (docs/reliability.md)."""
 import math
 from dataclasses import replace
 
-from conftest import SCENES
+from helpers import SCENES
 from hrtgl import sweeps
 from hrtgl.renderer import Renderer
 from hrtgl.scene import load_scene
