@@ -26,10 +26,9 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
-from .cameras import Rig
 from .display import Display
 from .errors import HrtglError
-from .renderer import DEFAULT_RESOLVE
+from .rig import DEFAULT_FILL, DEFAULT_RESOLVE, Rig
 from .scene import Scene
 
 CONNECT_TIMEOUT_S = 30.0
@@ -42,7 +41,7 @@ class Job:
     display: Display
     rig: Rig
     method: str = "hrt"
-    fill: str = "linear"
+    fill: str = DEFAULT_FILL
     resolve: str = DEFAULT_RESOLVE
     quilt: bool = False
 
@@ -97,17 +96,6 @@ def render_frame(job: Job, frame: int) -> dict:
     return _gl_executor().submit(_render, job, frame).result()
 
 
-def release_renderer() -> bool:
-    """Close this process's cached renderer (on its GL thread). True if there was one."""
-    def close():
-        r = _cache.pop("renderer", None)
-        _cache.clear()
-        if r is not None:
-            r.close()
-        return r is not None
-    return _gl_executor().submit(close).result()
-
-
 # ------------------------------------------------------------------ client side
 def parse_frames(text: str, scene_frames: int) -> range:
     """'A:B' (frames A .. B-1), 'A:' (to the scene's [animation] frames), or 'K' (frame K)."""
@@ -154,22 +142,9 @@ def frame_names(scene_name: str, frame: int, rig: Rig) -> tuple[str, str]:
 
 def job_params(job: Job) -> dict:
     """What a resumed batch must share with the one whose frames it keeps (JSON-normalized)."""
-    import json
-    from .output import file_sha256
-    scene, display, rig = job.scene, job.display, job.rig
-    source = Path(display.source) if display.source else None
-    params = {
-        "scene": str(Path(scene.path).resolve()),
-        "scene_sha256": file_sha256(scene.path) if Path(scene.path).is_file() else None,
-        "mesh_sha256": {str(o.mesh): file_sha256(o.mesh) for o in scene.objects
-                        if o.mesh is not None and Path(o.mesh).is_file()},
-        "display": display.name,
-        "display_sha256": file_sha256(source) if source is not None and source.is_file() else None,
-        "method": job.method, "fill": job.fill, "resolve": job.resolve, "quilt": job.quilt,
-        "rig": {"views": rig.views, "refs": rig.refs, "zero_parallax": rig.zero_parallax,
-                "viewing_angle": rig.viewing_angle, "spacing": rig.spacing, "view_size": list(rig.view_size)},
-    }
-    return json.loads(json.dumps(params))
+    from .output import input_params
+    return input_params(job.scene, job.display, job.rig, method=job.method, fill=job.fill, resolve=job.resolve,
+                        quilt=job.quilt)
 
 
 def recorded_frames(out: Path, params: dict, force: bool) -> dict[int, dict]:
@@ -214,6 +189,17 @@ def pending_frames(job: Job, frames: range, out: Path, force: bool,
     return todo, done
 
 
+def dask_distributed():
+    """The dask.distributed module; HrtglError naming the extra where it is not installed
+    (rendering and playing do not need it)."""
+    try:
+        import dask.distributed
+    except ImportError:
+        raise HrtglError("hrtgl batch needs dask[distributed], which is not installed: "
+                         "pip install 'hrtgl[batch]'") from None
+    return dask.distributed
+
+
 def encode_video(job: Job, frames: range, out: Path, path: Path, fps: float, progress: bool = True) -> dict:
     """The batch's panels (quilts when ``job.quilt``) of ``frames``, read back from ``out`` in frame
     order, encoded into the video ``path`` (hrtgl.video: lossless panels, 4:2:0 quilts); returns
@@ -238,10 +224,7 @@ def _local_cluster(workers: int):
 
 def connect(scheduler: str | None, workers: int):
     """(client, cluster or None). With a scheduler address, wait until ``workers`` workers joined."""
-    try:
-        from dask.distributed import Client
-    except ImportError:
-        raise HrtglError("hrtgl batch needs dask[distributed] (pip install 'dask[distributed]')") from None
+    Client = dask_distributed().Client
     if scheduler is None:
         cluster = _local_cluster(workers)
         return Client(cluster), cluster
@@ -269,6 +252,7 @@ def run_batch(job: Job, frames: range, out: Path, *, scheduler: str | None = Non
     import hashlib
     from tqdm import tqdm
     from .output import atomic_write_bytes, prepare_out_dir, remove_stale_temps, write_json
+    dask_distributed()   # before the output folder is made
     out = prepare_out_dir(out)
     params = job_params(job)
     recorded = recorded_frames(out, params, force)

@@ -19,7 +19,7 @@ fullscreen pass: the pixel *centre*, with v = 0 at the *bottom* edge. For
 panel pixel x (from the left) and row l (from the top) that is
 ``u = (x + 0.5) / W`` and ``v = (H - l - 0.5) / H``.
 
-Substituting gives hrtgl's one linear phase per subpixel (hrtgl/display.py)
+Substituting gives hrtgl's one linear phase per subpixel (hrtgl/viewmap.py)
 with the seed's Eq. 11 parameters::
 
     P      = 3 W / pitch' = 3 DPI / (pitch cos(alpha))   lens period along a row, subpixels
@@ -34,7 +34,7 @@ and the subpixel order within a pixel is BGR when exactly one of
 flipImageX and flipSubp is set. So the GPU interleaves a Looking Glass
 exactly like any Eq. 11 display, through the same float64-computed tables.
 Phases on an exact view boundary follow hrtgl's rule (they count as the
-higher view, see display.EPS) rather than whatever float32 rounding gives in
+higher view, see viewmap.EPS) rather than whatever float32 rounding gives in
 the Looking Glass shader.
 
 flipImageY mirrors the image that views are sampled from, which the
@@ -49,8 +49,9 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from .display import MAX_PANEL, SUBPIXEL_ORDERS, Display
+from .viewmap import MAX_PANEL, SUBPIXEL_ORDERS, Display
 from .errors import HrtglError
+from .infile import check_file, read_file
 
 DEFAULT_VIEWS = 48          # an 8x6 quilt; a calibration does not say
 DEFAULT_REFS = 4
@@ -74,19 +75,6 @@ class Calibration:
     flipImageY: bool = False
     flipSubp: bool = False
     serial: str = ""
-
-    def shader_values(self) -> dict[str, float]:
-        """pitch', tilt, subp, center and the red/blue sample indices, as the Looking Glass shader uses them."""
-        sign = -1.0 if self.flipImageX else 1.0
-        return {
-            "pitch": self.pitch * self.screenW / self.DPI * math.cos(math.atan(1.0 / self.slope)),
-            "tilt": sign * self.screenH / (self.screenW * self.slope),
-            "subp": sign / (3.0 * self.screenW),
-            "center": self.center,
-            "invView": float(self.invView),
-            "ri": 2 if self.flipSubp else 0,
-            "bi": 0 if self.flipSubp else 2,
-        }
 
     def eq11(self) -> dict:
         """The same map as Eq. 11 parameters: period, slant, offset (subpixels), invert, subpixel order."""
@@ -169,12 +157,9 @@ def parse_calibration(data, path="visual.json") -> Calibration:
 
 def read_calibration(path) -> Calibration:
     path = Path(path)
-    if not path.is_file():
-        raise HrtglError(f"{path}: Looking Glass calibration file not found")
+    check_file(path, "Looking Glass calibration")
     try:
-        text = path.read_bytes().decode("utf-8-sig")
-    except PermissionError:
-        raise HrtglError(f"{path}: Looking Glass calibration file is not readable (permission denied)") from None
+        text = read_file(path, "Looking Glass calibration").decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         raise HrtglError(f"{path}: Looking Glass calibration is not UTF-8 text ({exc.reason})") from None
     try:

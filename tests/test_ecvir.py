@@ -3,8 +3,8 @@ import math
 
 import numpy as np
 
-from conftest import write_scene
-from hrtgl.cameras import spacing_from_angle
+from helpers import write_scene
+from hrtgl.rig import spacing_from_angle
 from hrtgl.renderer import Renderer
 from hrtgl.scene import load_scene
 

@@ -6,11 +6,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hrtgl.display import EPS, load_display
+from hrtgl.display import load_display
+from hrtgl.viewmap import EPS
 from hrtgl.errors import HrtglError
 from hrtgl.lookingglass import (Calibration, calibration_from_display, display_from_calibration, eq11_toml,
                                 load_visual_json, parse_calibration, write_visual_json)
-from test_display import eq11_reference, profile, render_map
+from helpers import eq11_reference, profile, render_map
 
 
 def lg_reference(cal: Calibration, n_views: int) -> np.ndarray:

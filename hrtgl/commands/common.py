@@ -2,10 +2,11 @@
 from __future__ import annotations
 
 import argparse
-import os
 import re
 
 from ..errors import HrtglError
+from ..provenance import cpu_count, git_commit  # noqa: F401  (the commands' imports)
+from ..rig import DEFAULT_FILL, DEFAULT_RESOLVE, FILLS, MAX_TEXTURE_SIDE, MIN_VIEW_SIDE, RESOLVES
 
 VIEW_SIZE = re.compile(r"^(\d+)x(\d+)$")
 
@@ -15,8 +16,8 @@ def view_size(text: str) -> tuple[int, int]:
     if not m:
         raise argparse.ArgumentTypeError(f"'{text}' is not WIDTHxHEIGHT (e.g. 1024x768)")
     w, h = int(m.group(1)), int(m.group(2))
-    if not (16 <= w <= 16384 and 16 <= h <= 16384):
-        raise argparse.ArgumentTypeError(f"'{text}': each side must be in 16..16384")
+    if not (MIN_VIEW_SIDE <= w <= MAX_TEXTURE_SIDE and MIN_VIEW_SIDE <= h <= MAX_TEXTURE_SIDE):
+        raise argparse.ArgumentTypeError(f"'{text}': each side must be in {MIN_VIEW_SIDE}..{MAX_TEXTURE_SIDE}")
     return w, h
 
 
@@ -51,9 +52,8 @@ def add_scene_args(p, methods=True, scene_optional=False) -> None:
     p.add_argument("--view-size", type=view_size, metavar="WxH", help="size of each view (default: display's)")
     p.add_argument("--zero-parallax", type=finite_float, metavar="D", help="zero-parallax distance d_h")
     p.add_argument("--viewing-angle", type=finite_float, metavar="DEG", help="viewing angle in degrees")
-    p.add_argument("--fill", choices=("linear", "background"), default="linear",
+    p.add_argument("--fill", choices=FILLS, default=DEFAULT_FILL,
                    help="hole fill: seed Eq. 5 interpolation, or depth-aware (prefer background)")
-    from ..renderer import DEFAULT_RESOLVE, RESOLVES
     p.add_argument("--resolve", choices=RESOLVES, default=DEFAULT_RESOLVE,
                    help=f"HRT's pixels that no reference saw: fill (the row fill, --fill) or trace (each "
                         f"pixel's own ray traced against the scene's BVH; exact); default {DEFAULT_RESOLVE}")
@@ -79,8 +79,8 @@ def rig_overrides(args) -> dict:
         from ..adaptive import choose_refs
         scene, display = load_inputs(args)
         frames = getattr(args, "frames", None)
-        first = frame_range(frames, scene)[0] if frames is not None else 0
-        choice = choose_refs(scene, display, target, frame=first, fill=getattr(args, "fill", "linear"),
+        first = frame_range(frames)[0] if frames is not None else 0
+        choice = choose_refs(scene, display, target, frame=first, fill=getattr(args, "fill", DEFAULT_FILL),
                              **{k: v for k, v in rig.items() if k != "refs"})
         print(f"hrtgl: {choice.describe()}", file=sys.stderr)
         args.refs_choice = choice.as_dict()
@@ -121,37 +121,10 @@ def add_free_space_arg(p) -> None:
 
 def rig_record(rig) -> dict:
     """The resolved rig as written to render.json / compare --json."""
-    return {"views": rig.views, "refs": rig.refs, "ref_views": list(rig.ref_views),
-            "zero_parallax": rig.zero_parallax, "viewing_angle": rig.viewing_angle,
-            "spacing": rig.spacing, "view_size": list(rig.view_size)}
+    return rig.as_dict(ref_views=True)
 
 
-def cpu_count() -> int:
-    return os.cpu_count() or 1
-
-
-def git_commit() -> str | None:
-    """The commit of the hrtgl checkout this runs from, else the one tools/setup installed
-    this package from (hrtgl/_install_commit.txt; '+uncommitted' when hrtgl/ or glsl/ had
-    changes then), else None."""
-    import subprocess
-    from pathlib import Path
-    root = Path(__file__).resolve().parents[2]
-    if not (root / ".git").exists():
-        stamp = Path(__file__).resolve().parents[1] / "_install_commit.txt"
-        try:
-            return stamp.read_text().strip() or None
-        except OSError:
-            return None
-    try:
-        out = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"], capture_output=True,
-                             text=True, timeout=5)
-    except (OSError, subprocess.TimeoutExpired):
-        return None
-    return out.stdout.strip() or None
-
-
-def frame_range(frames: int | None, scene) -> range:
+def frame_range(frames: int | None) -> range:
     count = frames if frames is not None else 1
     if count < 1:
         raise HrtglError(f"--frames {count}: must be at least 1")

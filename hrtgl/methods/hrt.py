@@ -4,18 +4,20 @@ pixels no reference saw traced exactly (stage 2c), deferred shading and interlea
 (stages 3+4: fused in one pass, or shade-then-interleave)."""
 from __future__ import annotations
 
-from ..cameras import MAX_VIEWS
+from ..rig import MAX_VIEWS
 from ..errors import HrtglError
 from ..stages.dense import DenseViews
 from ..stages.gbuffer import GBuffers
 from ..stages.resolve import TraceList, TraceResolve, trace_layers
 from ..stages.shade import DeferredShading
-from . import Method, register
+from .base import Method, register
 
 
 @register
 class HRT(Method):
     name = "hrt"
+    uses_refs = True
+    warps = True
     reads_dense_views = True
 
     def trace_layers(self) -> int:

@@ -24,6 +24,7 @@ import math
 import numpy as np
 
 from .. import gl
+from ..rig import MAX_VIEWS
 from .dense import same_surface_bins
 from .common import (ATTRIBUTE_IMAGE, CRACK_SURFACE, KEY_IMAGE, LINK_IMAGE, RESOLVE_WG, SAME_SURFACE, TRACE_LIST_BUFFER,
                      UNIT_REF_ATTRIBUTES, UNIT_REF_DEPTH, barrier, defines, set_camera, set_uniform)
@@ -37,7 +38,7 @@ CREASE_COS = 0.985  # cos 10 degrees: neighbouring reference samples whose norma
 SANDWICH_REACH = 4  # pixels either side edges.comp looks for one surface in front of a sample
 
 
-def trace_layers(views: int, view_size, ref_size, refs: int, max_layers: int = 2048) -> int:
+def trace_layers(views: int, view_size, ref_size, refs: int, max_layers: int = MAX_VIEWS) -> int:
     """Attribute layers (each of the reference size) for the traced samples: room for
     TRACE_SHARE of the N x W x H pixels, at least TRACE_FLOOR of them (all of a rig that
     has fewer), within the texture-array layer limit."""
