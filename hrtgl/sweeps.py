@@ -159,12 +159,16 @@ def buffer_nonfinite(r: Renderer, method: str) -> int:
     return 0
 
 
+OFF_LEVELS = 32   # check_frame's "off": a pixel this far from ECVIR shows another surface
+
+
 def check_frame(r: Renderer, frame: int = 0, methods=None, fills=FILLS) -> list[dict]:
     """Every warping method in every fill mode against ECVIR, on the renderer's current rig.
 
     Each row: method, fill, psnr (dB, all views' pixels pooled: views a method gets exactly
     right count by their squared error, not as 100 dB), mean_psnr and worst_psnr over views
-    (and worst_view), nonfinite (float
+    (and worst_view), off (the share of all views' pixels more than OFF_LEVELS off in some
+    channel), nonfinite (float
     buffers), holes, unfilled and (HRT with --resolve trace) traced / untraced (dense
     pixels, summed over views), resolve, panel_mean (the
     interleaved panel's mean value, which a NaN-black panel would give away)."""
@@ -180,7 +184,8 @@ def check_frame(r: Renderer, frame: int = 0, methods=None, fills=FILLS) -> list[
                 views = r.views(frame, method=m)
                 p = psnr_per_view(views, truth)
                 resolve = r.resolve if m == "hrt" else "fill"   # DIBR always fills
-                rows.append(dict(method=m, fill=fill, resolve=resolve, psnr=psnr(views, truth),
+                off = float(np.mean(np.abs(views.astype(np.int16) - truth.astype(np.int16)).max(-1) > OFF_LEVELS))
+                rows.append(dict(method=m, fill=fill, resolve=resolve, psnr=psnr(views, truth), off=off,
                                  mean_psnr=float(p.mean()), worst_psnr=float(p.min()), worst_view=int(p.argmin()),
                                  nonfinite=buffer_nonfinite(r, m), panel_mean=float(panel.mean()),
                                  **r.dense_stats(m)))

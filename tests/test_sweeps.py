@@ -70,19 +70,27 @@ def test_angle_sweep_psnr_falls_smoothly(knot_renderer):
     # silhouette differences move PSNR up by ~1 dB between neighbouring angles (measured, row
     # fill: +0.7 dB from 10 to 20 degrees; traced: +1.3 dB), and no cliff: at most 0.3 dB
     # lost per degree (measured at most 0.2, 90 -> 120)
-    rise = {"fill": 1.0, "trace": 1.5}
+    # Traced, a few pixels carry the error: at 64x48 one silhouette pixel where the traced ray
+    # and the rasterizer part (a ray through an edge) moves PSNR by ~10 dB (measured: 2 and 4
+    # of 24,576 pixels more than 32 levels off at 20 and 40 degrees, 0 at 60: 51.3, 44.3,
+    # 59.5 dB). So there the number of pixels off stays tiny wherever a reference covers every
+    # view, and PSNR falls overall; the row fill's PSNR falls smoothly.
     for method in sweeps.warping_methods():
         for resolve in ("fill", "trace") if method == "hrt" else ("fill",):
             for fill in ("linear", "background"):
-                p = [row["psnr"] for row in rows
-                     if row["method"] == method and row["fill"] == fill and row["resolve"] == resolve]
+                sel = [row for row in rows
+                       if row["method"] == method and row["fill"] == fill and row["resolve"] == resolve]
+                p = [row["psnr"] for row in sel]
                 assert len(p) == len(angles)
                 assert p[0] > 45.0, p                         # 0 degrees: every view is the centre one
+                assert p[-1] < p[1] - 5.0, (method, resolve, fill, np.round(p, 2))
+                if resolve == "trace":
+                    off = [row["off"] for row in sel if row["covered"]]
+                    assert max(off) <= 5e-4, (fill, off)
+                    continue
                 steps = np.diff(p[1:])
                 slopes = steps / np.diff(angles[1:])
-                assert np.all(steps <= rise[resolve]) and np.all(slopes >= -0.3), (method, resolve, fill,
-                                                                                   np.round(p, 2))
-                assert p[-1] < p[1] - 5.0, (method, resolve, fill, np.round(p, 2))
+                assert np.all(steps <= 1.0) and np.all(slopes >= -0.3), (method, resolve, fill, np.round(p, 2))
 
 
 def test_views_sweep_to_the_layer_limit(knot_renderer):

@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import ROOT, SCENES, interleave_reference
+from helpers import ROOT, SCENES, interleave_reference
 from hrtgl.cli import main
 from hrtgl.errors import HrtglError
 from hrtgl.metrics import psnr
@@ -227,7 +227,7 @@ def test_quilt_video_playback(ctx, tmp_path, small_display):
 def test_play_quilt_video_in_a_window(tmp_path, small_display):
     """hrtgl play --quilts VIDEO under Xvfb shows the video's quilts interleaved, looping."""
     from PIL import Image
-    from test_player import x_env, xvfb
+    from helpers import x_env, xvfb
     rng = np.random.default_rng(8)
     path = tmp_path / "clip_qs4x2a1.3333.mp4"
     with VideoWriter(path, "quilt") as video:
