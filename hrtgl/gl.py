@@ -3,7 +3,7 @@
 moderngl refuses texture arrays as depth attachments, so a layered render
 target (a DEPTH_COMPONENT32F array plus moderngl colour arrays) is built
 here with raw calls and wrapped with ``ctx.detect_framebuffer``. Also here:
-reversed-Z clip control, clearing integer texture arrays, and counting live
+reversed-Z clip control, clearing integer texture arrays, copying array regions, and counting live
 GL objects (for leak tests). All calls go through glvnd's libOpenGL, which
 dispatches to whichever context (EGL or GLX) is current.
 """
@@ -84,6 +84,7 @@ def _gl():
             "glTexSubImage3D": (None, [u, i, i, i, i, i, i, i, u, u, p]),
             "glReadBuffer": (None, [u]),
             "glReadPixels": (None, [i, i, i, i, u, u, p]),
+            "glCopyImageSubData": (None, [u, u, i, i, i, i, u, u, i, i, i, i, i, i, i]),
         }
         for fname, (res, args) in sig.items():
             fn = getattr(_lib, fname)
@@ -141,6 +142,14 @@ def bind_texture_array(unit: int, glo: int) -> None:
     g = _gl()
     g.glActiveTexture(GL_TEXTURE0 + unit)
     g.glBindTexture(GL_TEXTURE_2D_ARRAY, glo)
+
+
+def copy_array_region(src: int, dst: int, dst_x: int, size: tuple[int, int], layers: int) -> None:
+    """Copy the first ``layers`` layers of 2D-array texture ``src`` (``size`` wide and high,
+    same format) into ``dst`` at column ``dst_x`` of each layer (glCopyImageSubData)."""
+    w, h = size
+    _gl().glCopyImageSubData(src, GL_TEXTURE_2D_ARRAY, 0, 0, 0, 0, dst, GL_TEXTURE_2D_ARRAY, 0, dst_x, 0, 0,
+                             w, h, layers)
 
 
 def read_depth_array(glo: int, size: tuple[int, int], layers: int):

@@ -1,4 +1,4 @@
-"""Colour+depth DIBR: the same dense stage as HRT, references exact, panel = interleaved views."""
+"""Colour+depth DIBR: the same dense stage as HRT, references exact (ECVIR's bits), panel = interleaved views."""
 import numpy as np
 import pytest
 
@@ -19,35 +19,62 @@ def spheres_run(ctx, small_display):
         truth = r.views(0, method="ecvir")
         hrt = r.views(0, method="hrt")
         hrt_keys = r.method_impl("hrt").dense().read_keys().copy()
+        hrt_links = r.method_impl("hrt").dense().read_links().copy()
+        hrt_depth = r.gbuffers()["depth_raw"]
         dibr_panel = r.panel(0, method="dibr")
         timings = r.timings
         dibr = r.views(0, method="dibr")
         dibr_keys = r.method_impl("dibr").dense().read_keys().copy()
+        dibr_links = r.method_impl("dibr").dense().read_links().copy()
+        dibr_depth = r.method_impl("dibr").reference_depths()["depth_raw"]
         same_stage = r.method_impl("dibr").dense() is r.method_impl("hrt").dense()
         stats = r.dense_stats()
         result = compare_frame(r, 0, "dibr")
         refs = list(r.rig.ref_views)
     return dict(truth=truth, hrt=hrt, dibr=dibr, panel=dibr_panel, hrt_keys=hrt_keys, dibr_keys=dibr_keys,
+                hrt_links=hrt_links, dibr_links=dibr_links, hrt_depth=hrt_depth, dibr_depth=dibr_depth,
                 same_stage=same_stage, stats=stats, compare=result, refs=refs, timings=timings)
 
 
 def test_dibr_warps_with_hrts_dense_stage(spheres_run):
     assert spheres_run["same_stage"]
-    # same geometry pass, same reprojection and fill: bit-identical dense keys
-    assert np.array_equal(spheres_run["hrt_keys"], spheres_run["dibr_keys"])
+    # the same reprojection and fill: where the references' depth is the same, bit-identical
+    # dense keys and links. The warp maps rows onto rows, so every row whose depth is the same
+    # in all references; they differ only where DIBR's own columns, drawn with ECVIR's frustum,
+    # round a silhouette differently from the G-buffer's guard-band frustum.
+    same = (spheres_run["hrt_depth"] == spheres_run["dibr_depth"]).all(axis=(0, 2))      # (H,)
+    assert same.mean() > 0.5, same.mean()     # 72 % of the rows here: the test is not vacuous
+    for name in ("keys", "links"):
+        assert np.array_equal(spheres_run[f"hrt_{name}"][:, same], spheres_run[f"dibr_{name}"][:, same]), name
     assert spheres_run["stats"]["unfilled"] == 0
 
 
 def test_dibr_references_exact_and_quality_floor(spheres_run):
     p = psnr_per_view(spheres_run["dibr"], spheres_run["truth"])
     refs = spheres_run["refs"]
-    # a reference view is ECVIR's forward pass from that camera, rendered with a guard band
-    # (a wider frustum: interpolants can round one 8-bit level apart on a few pixels)
+    # a reference view is ECVIR's view from that camera, bit for bit (its own columns are drawn
+    # with ECVIR's frustum, not the guard band's wider one, and nothing is warped into them)
     for v in refs:
-        diff = np.abs(spheres_run["dibr"][v].astype(int) - spheres_run["truth"][v].astype(int)).max(-1)
-        assert diff.max() <= 1 and np.count_nonzero(diff) <= 1e-3 * diff.size, (v, diff.max(), np.count_nonzero(diff))
+        assert np.array_equal(spheres_run["dibr"][v], spheres_run["truth"][v]), v
     others = np.delete(p, refs)
     assert others.min() > 30.0, p
+
+
+@pytest.mark.parametrize("name", ["materials", "knot"])
+def test_dibr_references_exact_textured_and_shiny(ctx, small_display, name):
+    """Before the references' own columns were drawn with ECVIR's frustum, the guard band's wider
+    one left 14 (materials: textured glTF parts) and 10 (knot) pixels of the references one or two
+    8-bit levels off at this rig (guard band 128 and 85 pixels); ECVIR against itself is exact."""
+    scene = load_scene(SCENES / f"{name}.toml")
+    with Renderer(scene, small_display, ctx=ctx, views=8, refs=3, resolve="fill") as r:
+        assert r.cams.guard > 0
+        truth = r.views(0, method="ecvir")
+        dibr = r.views(0, method="dibr")
+        again = r.views(0, method="ecvir")
+        refs = list(r.rig.ref_views)
+    assert np.array_equal(truth, again)
+    for v in refs:
+        assert np.array_equal(dibr[v], truth[v]), (v, int((dibr[v] != truth[v]).any(-1).sum()))
 
 
 def test_dibr_panel_is_its_views_interleaved(spheres_run, small_display):

@@ -1,11 +1,12 @@
 #!/usr/bin/env python3
-"""HRT's reference views against ECVIR: every view a reference (9 views of 512x384), so
-what is left is the G-buffer's precision and the deferred shading, nothing warped.
+"""HRT's and DIBR's reference views against ECVIR: every view a reference (9 views of
+512x384), so nothing is warped: what is left for HRT is the G-buffer's precision and the
+deferred shading, for DIBR (which shades its references with ECVIR's own pass) nothing.
 
     .venv/bin/python tools/refview_psnr.py [--scenes knot,spheres,materials,bumpy] [--out docs]
 
-Writes docs/refview-psnr.{json,md}: per scene the mean and worst PSNR over the views, the
-share of pixels off by one level or more, and the largest difference.
+Writes docs/refview-psnr.{json,md}: per scene and method the mean and worst PSNR over the
+views, the share of pixels off by one level or more, and the largest difference.
 """
 from __future__ import annotations
 
@@ -34,19 +35,23 @@ def main(argv=None) -> int:
         scene = load_scene(ROOT / "scenes" / f"{name}.toml")
         with Renderer(scene, load_display("test-small"), views=9, refs=9, view_size=(512, 384)) as r:
             renderer = r.renderer_string
-            hrt, truth = r.views(0), r.views(0, method="ecvir")
-        p = psnr_per_view(hrt, truth)
-        diff = np.abs(hrt.astype(np.int16) - truth).max(-1)
-        rows.append({"scene": name, "mean": float(p.mean()), "worst": float(p.min()),
-                     "off_by_one_or_more": float((diff > 0).mean()), "max_diff": int(diff.max())})
-        print(f"{name}: {p.mean():.2f} / {p.min():.2f} dB", flush=True)
-    lines = [f"HRT's reference views against ECVIR, 9 views of 512x384, all of them references (nothing warped: "
-             f"the G-buffer's precision and the deferred shading); {renderer}, commit {git_commit()}.", "",
+            truth = r.views(0, method="ecvir")
+            got = {method: r.views(0, method=method) for method in ("hrt", "dibr")}
+        for method, views in got.items():
+            p = psnr_per_view(views, truth)
+            diff = np.abs(views.astype(np.int16) - truth).max(-1)
+            rows.append({"scene": name, "method": method, "mean": float(p.mean()), "worst": float(p.min()),
+                         "off_by_one_or_more": float((diff > 0).mean()), "max_diff": int(diff.max())})
+            print(f"{name} {method}: {p.mean():.2f} / {p.min():.2f} dB", flush=True)
+    lines = [f"HRT's and DIBR's reference views against ECVIR, 9 views of 512x384, all of them references (nothing "
+             f"warped: for HRT the G-buffer's precision and the deferred shading, for DIBR, whose references are "
+             f"ECVIR's own pass from the same cameras, nothing; PSNR is capped at 100 dB where a view is exact); "
+             f"{renderer}, commit {git_commit()}.", "",
              "    .venv/bin/python tools/refview_psnr.py", "",
-             "| scene | mean (dB) | worst (dB) | pixels off by >= 1 level | largest difference |",
-             "|---|---:|---:|---:|---:|"]
+             "| scene | method | mean (dB) | worst (dB) | pixels off by >= 1 level | largest difference |",
+             "|---|---|---:|---:|---:|---:|"]
     for row in rows:
-        lines.append(f"| {row['scene']} | {row['mean']:.2f} | {row['worst']:.2f} | "
+        lines.append(f"| {row['scene']} | {row['method'].upper()} | {row['mean']:.2f} | {row['worst']:.2f} | "
                      f"{100 * row['off_by_one_or_more']:.3f} % | {row['max_diff']} |")
     text = "\n".join(lines) + "\n"
     args.out.mkdir(parents=True, exist_ok=True)

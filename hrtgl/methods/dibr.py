@@ -7,6 +7,7 @@ warp (DIBR, view-dependent highlights frozen at the reference eyes) or after it
 (HRT, each view's own eye)."""
 from __future__ import annotations
 
+from .. import gl
 from ..stages.dense import DenseViews
 from ..stages.dibr_shade import DibrShading
 from ..stages.forward import ForwardViews
@@ -26,6 +27,16 @@ class DIBR(Method):
         return r.stage("dibr_references", (rig.refs, size),
                        lambda: ForwardViews(r.ctx, r.programs, size, rig.refs, r.scene_defs))
 
+    def reference_cores(self) -> tuple[ForwardViews, object]:
+        """The M reference views without the guard band, drawn exactly as ECVIR draws those
+        cameras (the same view records and frustum), and the buffer of their view records."""
+        r = self.r
+        rig = r.rig
+        views = r.stage("dibr_reference_cores", (rig.refs, rig.view_size),
+                        lambda: ForwardViews(r.ctx, r.programs, rig.view_size, rig.refs, r.scene_defs))
+        records = r.stage("dibr_core_records", (rig.refs,), lambda: r.ctx.buffer(reserve=rig.refs * 80))
+        return views, records
+
     def dense(self) -> DenseViews:
         # HRT's dense stage itself (same cache entry, same programs): identical warping,
         # always with the row fill (DIBR has no G-buffer to trace into)
@@ -44,6 +55,18 @@ class DIBR(Method):
         refs = self.references()
         with r.timer.stage("ref_shade"):
             refs.render(r.geometry, r.scene, r.ref_buffer, frame)
+            if r.cams.guard:
+                # The guard band widens the reference's frustum, which moves every vertex by a
+                # rounding error in window coordinates: silhouettes and interpolants came out a
+                # pixel or an 8-bit level apart from ECVIR's view from the same camera (58.9 dB
+                # at worst on the real models). The reference's own columns are drawn again
+                # with ECVIR's frustum and copied over (colour and depth, so the warp stays
+                # consistent): DIBR's reference views are ECVIR's, bit for bit.
+                cores, records = self.reference_cores()
+                records.write(r.cams.view_records(r.rig.ref_views).tobytes())
+                cores.render(r.geometry, r.scene, records, frame)
+                for src, dst in ((cores.colors.glo, refs.colors.glo), (cores.target.depth_glo, refs.target.depth_glo)):
+                    gl.copy_array_region(src, dst, r.cams.guard, r.rig.view_size, r.rig.refs)
         self.dense().run(refs.target.depth_glo, r.cams, r.timer)
 
     def render_panel(self, framebuffer):
@@ -60,7 +83,6 @@ class DIBR(Method):
         window depth and z (M, H, W) view depth (inf where nothing was drawn), rows top-down."""
         import numpy as np
 
-        from .. import gl
         r = self.r
         cam = r.scene.camera
         refs = self.references()
