@@ -201,7 +201,7 @@ class Player:
     def __init__(self, scene, display, *, method: str = "hrt", fill: str = "linear", monitor=None,
                  windowed: bool = False, frames: int | None = None, record=None, screenshots=".",
                  say=None, source=None, panel_pass: str = "auto", resolve: str = DEFAULT_RESOLVE,
-                 **rig_overrides):
+                 meshes=None, **rig_overrides):
         if method not in REGISTRY:
             raise HrtglError(f"method '{method}': must be one of {', '.join(REGISTRY)}")
         self.scene = scene
@@ -234,7 +234,7 @@ class Player:
             self._open(monitor, windowed)
             self.renderer = (source(self.ctx) if source is not None else   # e.g. hrtgl.quilts.QuiltPlayback
                              Renderer(scene, display, self.start_rig, method=method, fill=fill, ctx=self.ctx,
-                                      panel_pass=panel_pass, resolve=resolve))
+                                      panel_pass=panel_pass, resolve=resolve, meshes=meshes))
             self.overlay = Overlay(self.ctx, self.renderer.programs)
         except BaseException:
             self.close()

@@ -48,12 +48,14 @@ class Renderer:
     are identical. ``resolve``: what becomes of the dense pixels no reference sample
     stands for (holes, cracks, unproven background): 'fill' (the seed's row fill, Eq. 5,
     with ``fill``) or 'trace' (each one's own ray traced against the scene's BVH,
-    stages/resolve.py). DIBR always fills (it has no G-buffer to trace into).
+    stages/resolve.py). DIBR always fills (it has no G-buffer to trace into). ``meshes``:
+    the scene objects' MeshData (meshes.build_mesh, in order) when the caller has built them
+    (the commands do, for hrtgl.preflight); by default they are built here.
     """
 
     def __init__(self, scene: Scene, display: Display, rig: Rig | None = None, *, method: str = "hrt",
                  fill: str = "linear", free_space: bool = False, ctx=None, warp_refs: int | None = None,
-                 panel_pass: str = "auto", resolve: str = DEFAULT_RESOLVE, **rig_overrides):
+                 panel_pass: str = "auto", resolve: str = DEFAULT_RESOLVE, meshes=None, **rig_overrides):
         self._check_method(method)
         self._check_fill(fill)
         self._check_resolve(resolve)
@@ -78,10 +80,11 @@ class Renderer:
         self.rig = None
         self.view_buffer = self.ref_buffer = None
         try:
-            self.geometry = SceneGeometry(self.ctx, scene)
+            self.geometry = SceneGeometry(self.ctx, scene, meshes)
             self.panel_map = PanelMap(self.ctx, display)
             self.set_rig(rig if rig is not None else resolve_rig(scene, display, **rig_overrides))
             check_in_view(scene, self.geometry.meshes, self.cams)   # a clear error, not a blank panel
+            self.method_impl(method).check()                        # and before the first frame
         except BaseException:
             self.close()
             raise

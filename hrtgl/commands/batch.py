@@ -6,7 +6,8 @@ from pathlib import Path
 
 from .. import __version__
 from ..errors import HrtglError
-from .common import add_scene_args, cpu_count, git_commit, load_inputs, positive_int, rig_overrides, rig_record
+from .common import (add_scene_args, cpu_count, git_commit, load_inputs_and_meshes, positive_int, preflight_warnings,
+                     rig_overrides, rig_record)
 
 
 def add_parser(sub):
@@ -36,10 +37,11 @@ def run(args) -> int:
     from ..methods import REGISTRY
     if args.method not in REGISTRY:
         raise HrtglError(f"--method {args.method}: must be one of {', '.join(REGISTRY)}")
-    scene, display = load_inputs(args)
+    scene, display, meshes = load_inputs_and_meshes(args)
     frames = parse_frames(args.frames, scene.frames)
     rig = resolve_rig(scene, display, **rig_overrides(args))
     display.check_views(rig.views)
+    warnings = preflight_warnings(args, scene, display, rig, meshes, frames)
     job = Job(scene=scene, display=display, rig=rig, method=args.method, fill=args.fill, resolve=args.resolve,
               quilt=args.quilt)
     out = Path(args.out) if args.out else Path("out") / scene.name
@@ -48,7 +50,7 @@ def run(args) -> int:
         "scene": str(scene.path), "display": display.name, "method": args.method, "fill": args.fill, "resolve": args.resolve,
         "rig": rig_record(rig),
         "panel_size": list(display.size), "frame_range": [frames.start, frames.stop],
-        "client_cpu_count": cpu_count(),
+        "client_cpu_count": cpu_count(), "warnings": warnings,
     }
     result = run_batch(job, frames, out, scheduler=args.scheduler, workers=args.workers, force=args.force,
                        record=record, progress=not args.no_progress,

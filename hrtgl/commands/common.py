@@ -60,6 +60,9 @@ def add_scene_args(p, methods=True, scene_optional=False) -> None:
     p.add_argument("--fit", action="store_true",
                    help="zero-parallax plane at the scene's centre, scene scaled into the display's comfortable "
                         "depth range (at most 1 view pixel between neighbouring views)")
+    p.add_argument("--quiet", action="store_true",
+                   help="no warnings on stderr (geometry too near the rig, the camera inside a mesh, depth far "
+                        "outside the display's comfortable range, a mesh file cut off); they are still recorded")
 
 
 def refs_arg(text: str):
@@ -91,18 +94,46 @@ def rig_overrides(args) -> dict:
 
 
 def load_inputs(args):
+    """(scene, display) of the command line, the scene fitted with --fit."""
+    return _load(args, with_meshes=False)[:2]
+
+
+def load_inputs_and_meshes(args):
+    """(scene, display, meshes): as load_inputs, with the objects' MeshData (meshes.build_mesh,
+    in order; --fit changes only the objects' transforms, so they serve the fitted scene too)."""
+    return _load(args, with_meshes=True)
+
+
+def _load(args, with_meshes: bool):
     from ..display import load_display
+    from ..meshes import build_mesh
     from ..scene import load_scene
     scene = load_scene(args.scene)
     display = load_display(args.display)
-    if getattr(args, "fit", False):
+    fit = getattr(args, "fit", False)
+    meshes = [build_mesh(o) for o in scene.objects] if with_meshes or fit else None
+    if fit:
         import sys
         from ..fit import fit_scene
         refs = args.refs if isinstance(args.refs, int) else None
-        scene, fit = fit_scene(scene, display, views=args.views, refs=refs, view_size=args.view_size,
-                               viewing_angle=args.viewing_angle, zero_parallax=args.zero_parallax)
-        print(f"hrtgl: {fit.describe()}", file=sys.stderr)
-    return scene, display
+        scene, fitted = fit_scene(scene, display, meshes, views=args.views, refs=refs, view_size=args.view_size,
+                                  viewing_angle=args.viewing_angle, zero_parallax=args.zero_parallax)
+        print(f"hrtgl: {fitted.describe()}", file=sys.stderr)
+    return scene, display, meshes
+
+
+def preflight_warnings(args, scene, display, rig, meshes, frames) -> list[str]:
+    """hrtgl.preflight's warnings for this run, each printed on stderr as one line
+    (``hrtgl: warning: ...``) unless --quiet; returned for the run's record. render and
+    compare call it once their Renderer exists (it refuses what it cannot render), so that
+    no warning comes before an error."""
+    import sys
+    from ..preflight import check
+    found = check(scene, display, rig, meshes, frames)
+    if not getattr(args, "quiet", False):
+        for line in found:
+            print(f"hrtgl: warning: {line}", file=sys.stderr)
+    return found
 
 
 def add_panel_pass_arg(p) -> None:

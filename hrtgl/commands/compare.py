@@ -6,11 +6,12 @@ import sys
 from pathlib import Path
 
 
+from ..cameras import resolve_rig
 from ..metrics import count_nonfinite, psnr_per_view
 from ..output import write_json
 from ..renderer import Renderer
-from .common import (add_free_space_arg, add_panel_pass_arg, add_scene_args, cpu_count, frame_range, git_commit, load_inputs,
-                     positive_int, rig_overrides, rig_record)
+from .common import (add_free_space_arg, add_panel_pass_arg, add_scene_args, cpu_count, frame_range, git_commit,
+                     load_inputs_and_meshes, positive_int, preflight_warnings, rig_overrides, rig_record)
 
 
 def add_parser(sub):
@@ -51,15 +52,15 @@ def compare_frame(r: Renderer, frame: int, method: str) -> dict:
 
 
 def run(args) -> int:
-    scene, display = load_inputs(args)
+    scene, display, meshes = load_inputs_and_meshes(args)
     if args.json and Path(args.json).exists() and not args.force:
         from ..errors import HrtglError
         raise HrtglError(f"{args.json} exists; use --force to overwrite")
     frames = frame_range(args.frames, scene)
-    with Renderer(scene, display, fill=args.fill, free_space=args.free_space, panel_pass=args.panel_pass,
-                  resolve=args.resolve,
-                  **rig_overrides(args)) as r:
-        rig = r.rig
+    rig = resolve_rig(scene, display, **rig_overrides(args))
+    with Renderer(scene, display, rig, fill=args.fill, free_space=args.free_space, panel_pass=args.panel_pass,
+                  resolve=args.resolve, meshes=meshes) as r:
+        warnings = preflight_warnings(args, scene, display, rig, meshes, frames)
         print(f"{scene.name}: {args.method} vs ecvir, {rig.views} views of {rig.view_size[0]}x{rig.view_size[1]}, "
               f"{rig.refs} refs {list(rig.ref_views)}, fill {args.fill}, resolve {args.resolve}, panel {display.width}x{display.height}, "
               f"{r.panel_pass_for(args.method)} panel pass")
@@ -83,5 +84,5 @@ def run(args) -> int:
                 "free_space": args.free_space, "panel_pass": args.panel_pass,
                 "panel_path": r.panel_pass_for(args.method), "rig": rig_record(rig),
                 "renderer": r.renderer_string, "cpu_count": cpu_count(), "commit": git_commit(),
-                "command": sys.argv, "frames": results})
+                "command": sys.argv, "warnings": warnings, "frames": results})
     return 0

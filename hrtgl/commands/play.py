@@ -5,7 +5,7 @@ from pathlib import Path
 
 from ..errors import HrtglError
 from ..output import prepare_out_dir, refuse_overwrite
-from .common import add_panel_pass_arg, add_scene_args, load_inputs, positive_int, rig_overrides
+from .common import add_panel_pass_arg, add_scene_args, load_inputs_and_meshes, positive_int, preflight_warnings, rig_overrides
 
 
 def add_parser(sub):
@@ -50,14 +50,18 @@ def run(args) -> int:
         return play_quilts(args)
     if args.scene is None:
         raise HrtglError("give a SCENE to play, or --quilts DIR")
-    scene, display = load_inputs(args)
+    from ..cameras import resolve_rig
+    scene, display, meshes = load_inputs_and_meshes(args)
+    overrides = rig_overrides(args)
+    preflight_warnings(args, scene, display, resolve_rig(scene, display, **overrides), meshes,
+                       range(args.frames or scene.frames))
     record = check_record(Path(args.record), args.frames, args.force) if args.record else None
     shots = Path(args.screenshots)
     if not shots.is_dir():
         raise HrtglError(f"--screenshots {shots}: not a folder")
     with Player(scene, display, method=args.method, fill=args.fill, monitor=args.monitor,
                 windowed=args.windowed, frames=args.frames, record=record, screenshots=shots,
-                panel_pass=args.panel_pass, resolve=args.resolve, **rig_overrides(args)) as player:
+                panel_pass=args.panel_pass, resolve=args.resolve, meshes=meshes, **overrides) as player:
         return player.run()
 
 

@@ -11,8 +11,8 @@ from ..errors import HrtglError
 from ..output import (file_sha256, make_quilt, prepare_out_dir, quilt_grid, quilt_name, refuse_overwrite,
                       remove_stale_temps, verify_png, write_json, write_png)
 from ..renderer import Renderer
-from .common import (add_free_space_arg, add_panel_pass_arg, add_scene_args, cpu_count, frame_range, git_commit, load_inputs,
-                     positive_int, rig_overrides, rig_record)
+from .common import (add_free_space_arg, add_panel_pass_arg, add_scene_args, cpu_count, frame_range, git_commit,
+                     load_inputs_and_meshes, positive_int, preflight_warnings, rig_overrides, rig_record)
 
 
 def add_parser(sub):
@@ -105,7 +105,7 @@ def verified_frames(out: Path, params: dict, names: dict, panel_shape, quilt_sha
 
 def run(args) -> int:
     from tqdm import tqdm
-    scene, display = load_inputs(args)
+    scene, display, meshes = load_inputs_and_meshes(args)
     frames = frame_range(args.frames, scene)
     Renderer._check_method(args.method)   # before anything is created
     Renderer._check_fill(args.fill)
@@ -141,7 +141,7 @@ def run(args) -> int:
         "free_space": bool(args.free_space), "panel_pass": args.panel_pass,
         "rig": rig_record(rig),
         "panel_size": list(display.size), "renderer": None, "cpu_count": cpu_count(),
-        "params": params, "frames": [],
+        "params": params, "warnings": [], "frames": [],
     }
     done = dict(kept)
     todo = [f for f in frames if f not in done]
@@ -150,7 +150,8 @@ def run(args) -> int:
         print(f"all {len(frames)} frames verified; nothing to render")
         return 0
     with Renderer(scene, display, rig, method=args.method, fill=args.fill, free_space=args.free_space,
-                  panel_pass=args.panel_pass, resolve=args.resolve) as r:
+                  panel_pass=args.panel_pass, resolve=args.resolve, meshes=meshes) as r:
+        record["warnings"] = preflight_warnings(args, scene, display, rig, meshes, frames)
         record["renderer"] = r.renderer_string
         record["panel_path"] = r.panel_pass_for()
         bar = tqdm(todo, desc="render", unit="frame", disable=len(todo) == 1, file=sys.stderr)

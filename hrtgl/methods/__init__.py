@@ -24,6 +24,9 @@ class Method:
     def __init__(self, renderer):
         self.r = renderer
 
+    def check(self) -> None:
+        """Raise HrtglError for a rig this method cannot render (memory limits), before any frame."""
+
     def prepare(self, frame: int) -> None:
         """Everything before the final pass (records stage times in r.timer)."""
         raise NotImplementedError

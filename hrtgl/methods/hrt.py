@@ -25,6 +25,9 @@ class HRT(Method):
             return 0
         return trace_layers(r.rig.views, r.rig.view_size, r.cams.ref_size, r.rig.refs, max_layers=MAX_VIEWS)
 
+    def check(self) -> None:
+        GBuffers.check_size(self.r.cams.ref_size, self.r.rig.refs, self.trace_layers())
+
     def gbuffers(self) -> GBuffers:
         r = self.r
         rig = r.rig

@@ -33,6 +33,16 @@ class GBuffers:
         self.prog_textured = None   # HAS_DIFFUSE_TEXTURE variant, made for scenes with textured parts
         w, h = size
         layers = refs + extra_layers   # past the references: --resolve trace's samples (stages/resolve.py)
+        self.check_size(size, refs, extra_layers)
+        self.attributes = ctx.texture_array((w, h, layers), 4, dtype="u4")
+        self.attributes.filter = (0x2600, 0x2600)
+        self.target = gl.LayeredTarget(ctx, size, refs, [self.attributes])
+
+    @staticmethod
+    def check_size(size: tuple[int, int], refs: int, extra_layers: int = 0) -> None:
+        """Raise HrtglError if the attribute array would pass the texture size limit."""
+        w, h = size
+        layers = refs + extra_layers
         if w * h * layers * BYTES_PER_TEXEL > MAX_TEXTURE_BYTES:
             fix = ("--resolve fill, fewer or smaller views or fewer references"
                    if extra_layers and w * h * refs * BYTES_PER_TEXEL <= MAX_TEXTURE_BYTES
@@ -40,9 +50,6 @@ class GBuffers:
             raise HrtglError(f"{refs} references of {w}x{h} (and {extra_layers} layers for traced samples) need "
                              f"{w * h * layers * BYTES_PER_TEXEL / 2**30:.1f} GiB of G-buffer attributes, over the "
                              f"2 GiB texture limit: use {fix}")
-        self.attributes = ctx.texture_array((w, h, layers), 4, dtype="u4")
-        self.attributes.filter = (0x2600, 0x2600)
-        self.target = gl.LayeredTarget(ctx, size, refs, [self.attributes])
 
     def render(self, geometry, ref_view_buffer, frame: int) -> None:
         near, far = geometry.scene.camera.near, geometry.scene.camera.far   # fixed for a Renderer
