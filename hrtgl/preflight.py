@@ -22,11 +22,13 @@ them off stderr) and record the list (``warnings`` in render.json, compare's
 - **depth far outside the display's comfortable range.** Comfortable is at most
   one view pixel between neighbouring views (``hrtgl/fit.py``, ``--fit``); a
   point at depth z moves ``d |1 - d_h / z| W / w_zpp`` pixels. The warning fires
-  past ``MAX_VIEW_SHIFT`` pixels, 16 times that: an order of magnitude beyond
-  what the display shows as one point, and above what the shipped scenes were
-  composed with (at most 12 pixels: the city on the 8K profile's 1024-pixel
-  views; 7 on the 256-pixel test views), so a scene that warns is one a
-  unit or placement mistake made, which ``--fit`` repairs.
+  past ``MAX_VIEW_SHIFT`` pixels, 16 times that: more than an order of magnitude
+  beyond what the display shows as one point. The shipped scenes reach at most
+  12 pixels on the 256-pixel test views and 13.6 on the 8K profile's 1024-pixel
+  views (the city), except deep.toml there, whose thin poles 1.96 units from
+  the eye (d_h = 6) move 20.3 pixels and warn; a scale or placement mistake
+  (a model in millimetres, the camera in the model) reaches hundreds, which
+  ``--fit`` repairs.
 
 Mesh files add their own warnings (``MeshData.warnings``: an OBJ cut off mid-line).
 """
