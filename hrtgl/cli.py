@@ -1,7 +1,8 @@
 """Command line: ``hrtgl <command> ...``. Each command lives in hrtgl/commands/.
 
 Errors in the input print one line (``hrtgl: error: ...``) and exit with status 2;
-``--debug`` shows the traceback instead.
+``--debug`` shows the traceback instead. A failed command removes the output folders it
+created and left empty.
 """
 from __future__ import annotations
 
@@ -32,18 +33,29 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    from .output import forget_created_dirs, remove_created_empty_dirs
     parser = build_parser()
     args = parser.parse_args(argv)
+    forget_created_dirs()
+    rc = 1
     try:
-        return int(args._run(args) or 0)
+        rc = int(args._run(args) or 0)
+        return rc
     except HrtglError as exc:
         if args.debug:
             raise
         print(f"hrtgl: error: {exc}", file=sys.stderr)
-        return 2
+        rc = 2
+        return rc
     except KeyboardInterrupt:
         print("hrtgl: interrupted", file=sys.stderr)
-        return 130
+        rc = 130
+        return rc
+    finally:   # a failed command removes the output folders it created and left empty
+        if rc == 0:
+            forget_created_dirs()
+        else:
+            remove_created_empty_dirs()
 
 
 if __name__ == "__main__":

@@ -122,20 +122,52 @@ def _json_default(value):
     raise TypeError(f"not JSON serializable: {type(value).__name__}")
 
 
+# folders prepare_out_dir made in this process (parents first): a failed command removes the
+# ones still empty (hrtgl.cli.main), so that a run that wrote nothing leaves nothing behind
+_created: list[Path] = []
+
+
 def prepare_out_dir(path: Path) -> Path:
-    """Create the output folder (and parents); a clear error if impossible."""
+    """Create the output folder (and parents); a clear error if impossible. The folders it
+    creates are remembered for remove_created_empty_dirs."""
     path = Path(path)
     if path.exists() and not path.is_dir():
         raise HrtglError(f"{path}: output path exists and is not a folder")
+    missing = []
+    for folder in (path.absolute(), *path.absolute().parents):
+        if os.path.lexists(folder):
+            break
+        missing.append(folder)
     try:
         path.mkdir(parents=True, exist_ok=True)
     except PermissionError:
         raise HrtglError(f"{path}: cannot create output folder (permission denied)") from None
     except OSError as exc:
         raise HrtglError(f"{path}: cannot create output folder: {exc.strerror}") from None
+    finally:
+        _created.extend(f for f in reversed(missing) if f.is_dir())
     if not os.access(path, os.W_OK):
         raise HrtglError(f"{path}: output folder is not writable (permission denied)")
     return path
+
+
+def remove_created_empty_dirs() -> list[Path]:
+    """Remove the folders prepare_out_dir created in this process that are still empty, deepest
+    first (a folder that existed before, or that holds anything, stays); returns those removed."""
+    removed = []
+    for folder in reversed(_created):
+        try:
+            folder.rmdir()   # only ever removes an empty folder
+            removed.append(folder)
+        except OSError:
+            pass
+    _created.clear()
+    return removed
+
+
+def forget_created_dirs() -> None:
+    """A command succeeded (or starts): its folders are kept."""
+    _created.clear()
 
 
 def refuse_overwrite(paths, force: bool, hint: str = "") -> None:
