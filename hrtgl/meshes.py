@@ -4,6 +4,8 @@ Mesh files are read as trimesh scenes: graph transforms applied, stored normals
 kept, and each geometry's material as a part (hrtgl/materials.py)."""
 from __future__ import annotations
 
+import io
+import json
 import os
 import signal
 import tempfile
@@ -38,6 +40,7 @@ class MeshData:
     uvs: np.ndarray | None = None    # (V, 2) float32 texture coordinates (mesh files with textures)
     parts: tuple = ()                # materials.Part ranges of a mesh file with materials; () = one part
     textures: tuple = ()             # (H, W, 4) uint8 base-colour images the parts index
+    warnings: tuple = ()             # one line each: what is wrong with the file but still renders
 
     @property
     def triangles(self) -> int:
@@ -103,12 +106,39 @@ def _parse_child(path: str, out_dir: str, memory: int) -> None:
     except (OSError, ValueError):
         used = 0
     resource.setrlimit(resource.RLIMIT_AS, (used + memory, used + memory))
-    import trimesh
-    from .materials import flatten_scene, save_flat
-    flat = flatten_scene(trimesh.load(path, force="scene", process=False))
+    from .materials import save_flat
+    flat = _checked_parse(path)
     if len(flat["faces"]) > MAX_MESH_TRIANGLES:
         raise _TooMany(len(flat["faces"]))
     save_flat(flat, out_dir)
+    with open(os.path.join(out_dir, "warnings.json"), "w") as f:
+        json.dump(flat["warnings"], f)
+
+
+def _checked_parse(path: str) -> dict:
+    """The file checked (meshcheck.check_file), parsed by trimesh and flattened, with the
+    checker's warnings (and one for an OBJ's cut-off last line, which is left out)."""
+    import trimesh
+    from .materials import flatten_scene
+    from .meshcheck import MeshFileError, check_file
+    text, cut, warnings = check_file(path)
+    if text is None:
+        scene = trimesh.load(path, force="scene", process=False)
+    else:
+        scene = trimesh.load(io.BytesIO(text), file_type="obj", resolver=trimesh.resolvers.FilePathResolver(path),
+                             force="scene", process=False)
+    flat = flatten_scene(scene)
+    if cut is not None:
+        where = (f"the file ends mid-line, in line {cut['line']:,} ({cut['text']}): truncated?" if cut["left_out"] else
+                 f"the file ends without a newline, in line {cut['line']:,} ({cut['text']}): truncated?")
+        if len(flat["faces"]) == 0:
+            raise MeshFileError(f"{where} no face comes before it")
+        what = "that line is left out, and the" if cut["left_out"] else "the"
+        count = len(flat["faces"])
+        read = f"{count:,} triangles read are" if count != 1 else "1 triangle read is"
+        warnings.append(("truncated", f"{path}: {where} {what} {read} rendered"))
+    flat["warnings"] = [list(w) for w in warnings]
+    return flat
 
 
 class _TooMany(Exception):
@@ -120,6 +150,9 @@ def _child_message(exc: BaseException, memory: int) -> str:
         return f"parsing needs more than the {memory / 2**20:.0f} MiB memory limit"
     if isinstance(exc, _TooMany):
         return f"{exc.args[0]:,} triangles, at most {MAX_MESH_TRIANGLES:,} are supported"
+    from .meshcheck import MeshFileError
+    if isinstance(exc, MeshFileError):
+        return str(exc)
     if isinstance(exc, ModuleNotFoundError):
         if exc.name in ("charset_normalizer", "chardet"):   # trimesh guesses the encoding of non-UTF-8 text
             return "cannot read mesh: the file is neither a binary mesh nor UTF-8 text"
@@ -136,10 +169,11 @@ def parse_mesh_file(path, memory: int | None = None, seconds: float | None = Non
 
 def parse_mesh_parts(path, memory: int | None = None, seconds: float | None = None) -> dict:
     """A mesh file's scene flattened (materials.flatten_scene: positions, normals with NaN rows
-    where none were stored, uvs, faces, parts, textures), parsed by trimesh in a forked child
-    bounded in memory (RLIMIT_AS) and time (killed after ``seconds``).
+    where none were stored, uvs, faces, parts, textures; and warnings, one line each: see
+    hrtgl/meshcheck.py), checked and parsed by trimesh in a forked child bounded in memory
+    (RLIMIT_AS) and time (killed after ``seconds``).
     Raises HrtglError naming the file for anything that goes wrong."""
-    from .materials import flatten_scene, load_flat, to_part
+    from .materials import load_flat, to_part
     path = Path(path)
     size = path.stat().st_size
     memory = memory if memory is not None else MESH_MEMORY_BASE + MESH_MEMORY_PER_BYTE * size
@@ -147,7 +181,7 @@ def parse_mesh_parts(path, memory: int | None = None, seconds: float | None = No
     import trimesh  # noqa: F401  (imported once here, not in every child)
     if not hasattr(os, "fork"):   # no fork (not POSIX): parse in this process, file-size limit only
         try:
-            flat = flatten_scene(trimesh.load(str(path), force="scene", process=False))
+            flat = _checked_parse(str(path))
         except Exception as exc:
             raise HrtglError(f"{path}: {_child_message(exc, memory)}") from None
         flat["parts"] = [to_part(p) for p in flat["parts"]]
@@ -189,7 +223,9 @@ def parse_mesh_parts(path, memory: int | None = None, seconds: float | None = No
         if os.WEXITSTATUS(status) != 0:
             text = err.read_text() if err.exists() else f"the mesh parser failed (exit status {os.WEXITSTATUS(status)})"
             raise HrtglError(f"{path}: {text}")
-        return load_flat(tmp)
+        flat = load_flat(tmp)
+        flat["warnings"] = json.loads((Path(tmp) / "warnings.json").read_text())
+        return flat
 
 
 def _load_file(obj: SceneObject):
@@ -275,5 +311,8 @@ def build_mesh(obj: SceneObject) -> MeshData:
         textured = flat["uvs"] is not None and any(p.texture is not None for p in parts)
         extra = {"parts": parts, "textures": tuple(flat["textures"]) if textured else (),
                  "uvs": np.asarray(flat["uvs"], np.float32) if textured else None}
+    if flat is not None and flat.get("warnings"):   # the scene's own material replaces the file's
+        extra["warnings"] = tuple(text for kind, text in flat["warnings"]
+                                  if not (kind == "material" and obj.material_given))
     return MeshData(positions=vertices.astype(np.float32), normals=normals.astype(np.float32),
                     indices=faces.astype(np.uint32), **extra)

@@ -189,6 +189,24 @@ CASES = [
          ("m.ply: cannot read mesh: PLY is unexpected length",)),
     Case("mesh-off-header-lies", lambda t: render(t, mesh_scene(t, "OFF\n1000000000 1000000000 0\n0 0 0\n", "m.off")),
          ("m.off: cannot read mesh:",)),
+    Case("mesh-obj-vertex-two-numbers", lambda t: render(t, mesh_scene(t, TRI.replace("v 1 0 0", "v 1 0"))),
+         ("m.obj: line 2: a vertex ('v') needs 3 numbers: 'v 1 0'",)),
+    Case("mesh-obj-face-two-indices", lambda t: render(t, mesh_scene(t, TRI + "f 1 2\n")),
+         ("m.obj: line 5: a face ('f') needs 3 or more vertex indices", "'f 1 2'")),
+    Case("mesh-obj-vertex-not-a-number", lambda t: render(t, mesh_scene(t, TRI.replace("v 1 0 0", "v 1,5 0 0"))),
+         ("m.obj: line 2: a vertex ('v') needs 3 numbers: 'v 1,5 0 0'",)),
+    Case("mesh-obj-cut-before-faces", lambda t: render(t, mesh_scene(t, "v 0 0 0\nv 1 0 0\nv 0 1")),
+         ("m.obj: the file ends mid-line, in line 3 ('v 0 1'): truncated? no face comes before it",)),
+    Case("mesh-gltf-buffer-missing", lambda t: render(t, _gltf_scene(t, drop="gltf_buffer_0.bin")),
+         ("m.gltf: buffer 0 'gltf_buffer_0.bin' is missing: looked for", "gltf_buffer_0.bin")),
+    Case("mesh-gltf-buffer-short", lambda t: render(t, _gltf_scene(t, cut="gltf_buffer_1.bin")),
+         ("m.gltf: buffer 1 'gltf_buffer_1.bin'", "has 50 bytes, the glTF says 96 (truncated?)")),
+    Case("mesh-gltf-image-missing", lambda t: render(t, _gltf_scene(t, image="wood grain.png")),
+         ("m.gltf: image 0 'wood%20grain.png' is missing: looked for", "wood grain.png")),
+    Case("mesh-gltf-json-cut", lambda t: render(t, _gltf_scene(t, cut="m.gltf")),
+         ("m.gltf: the glTF JSON ends early, at byte 300", "truncated?")),
+    Case("mesh-glb-cut", lambda t: render(t, mesh_scene(t, _box_glb()[:400], "m.glb")),
+         ("m.glb: the file ends at byte 400, its header gives", "(truncated?)")),
     # ---------------------------------------------------------------- rig
     Case("rig-views-zero", lambda t: render(t, S(t, "[[lights]]", "[rig]\nviews = 0\n[[lights]]")),
          ("[rig] views = 0: must be >= 1 and <= 2048",)),
@@ -282,6 +300,33 @@ def _folder_mesh(tmp: Path) -> Path:
     return scene_file(tmp, ICO, 'mesh = "m.obj"')
 
 
+def _box_files() -> dict:
+    """A box as glTF: m.gltf and its two external buffers (indices 144 bytes, positions 96)."""
+    import trimesh
+    files = trimesh.exchange.gltf.export_gltf(trimesh.Scene(trimesh.creation.box()))
+    files["m.gltf"] = files.pop("model.gltf")
+    return files
+
+
+def _box_glb() -> bytes:
+    import trimesh
+    return trimesh.exchange.gltf.export_glb(trimesh.Scene(trimesh.creation.box()))
+
+
+def _gltf_scene(tmp: Path, drop: str | None = None, cut: str | None = None, image: str | None = None) -> Path:
+    """A glTF box with one file missing (``drop``), cut to its first bytes (``cut``: a buffer to
+    50, the JSON to 300), or naming an image file that is not there (``image``, URI-escaped)."""
+    files = _box_files()
+    if image is not None:
+        doc = json.loads(files["m.gltf"])
+        doc["images"] = [{"uri": image.replace(" ", "%20")}]
+        files["m.gltf"] = json.dumps(doc).encode()
+    for name, data in files.items():
+        if name != drop:
+            (tmp / name).write_bytes(data[:50 if name.endswith(".bin") else 300] if name == cut else data)
+    return scene_file(tmp, ICO, 'mesh = "m.gltf"')
+
+
 def _existing_out(tmp: Path) -> Path:
     out = tmp / "out"
     out.mkdir()
@@ -315,8 +360,11 @@ def test_bad_input(case, tmp_path, capsys):
         assert needle in err, (needle, err)
     if case.file:   # the line names the file that holds the bad value
         named = [str(a) for a in argv if isinstance(a, Path) and a.suffix in (".toml", ".obj", ".ply", ".off", ".txt")]
+        named += [str(tmp_path / f) for f in ("m.gltf", "m.glb") if (tmp_path / f).exists()]
         assert any(Path(n).name in err for n in named) or str(tmp_path) in err, err
     assert not (tmp_path / "out" / "render.json").exists() or case.id == "out-exists-without-force"
+    # a failed command removes the output folder it created and left empty (this one existed)
+    assert not (tmp_path / "out").exists() or case.id == "out-exists-without-force", case.id
 
 
 def test_debug_shows_traceback(tmp_path, capsys):
@@ -496,3 +544,69 @@ def test_unreadable_files(shared_tmp):
     scene.chmod(0)
     res = unprivileged(lambda: cli_in_child(render(shared_tmp, scene)))
     assert res.get("rc") == 2 and "scene.toml: scene file is not readable (permission denied)" in res["err"], res
+
+
+# ---------------------------------------------------------------- damaged but renderable; output folders
+
+
+def test_obj_cut_mid_line_renders_with_one_warning(tmp_path, capsys):
+    """An OBJ truncated mid-line (here inside its last face) renders what comes before, with one
+    warning line naming the file and the line; render.json records it; --quiet silences it."""
+    quad = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3\n"
+    scene = mesh_scene(tmp_path, quad[:-5])                     # the file ends in 'f 2'
+    rc, err = run_main(render(tmp_path, scene), capsys)
+    assert rc == 0 and err.count("\n") == 1 and err.startswith("hrtgl: warning: "), err
+    assert "m.obj: the file ends mid-line, in line 6 ('f 2'): truncated? that line is left out" in err, err
+    assert "the 1 triangle read is rendered" in err
+    assert json.loads((tmp_path / "out" / "render.json").read_text())["warnings"] == [err[len("hrtgl: warning: "):-1]]
+    rc, err = run_main(render(tmp_path, scene, "--force", "--quiet"), capsys)
+    assert rc == 0 and err == ""
+    # ends without a newline in a line that is whole: kept, and said
+    obj = meshes.build_mesh(load_scene_file(mesh_scene(tmp_path, quad[:-1])).objects[0])
+    assert obj.triangles == 2 and len(obj.warnings) == 1 and "ends without a newline, in line 6 ('f 2 4 3')" in \
+        obj.warnings[0]
+    assert meshes.build_mesh(load_scene_file(mesh_scene(tmp_path, quad)).objects[0]).warnings == ()
+
+
+def test_obj_missing_material_files_warn(tmp_path):
+    """A missing material library or texture is named with the path looked at; the scene's own
+    [objects.material] replaces the file's materials, so then nothing is said."""
+    obj = "mtllib lib.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nusemtl wood\nf 1/1 2/2 3/3\n"
+    (tmp_path / "m.obj").write_text(obj)
+    own = scene_file(tmp_path, ICO, 'mesh = "m.obj"')               # MINIMAL_SCENE gives a material
+    text = own.read_text()
+    assert "[objects.material]\ndiffuse = [0.8, 0.4, 0.2]\n" in text
+    plain = tmp_path / "plain.toml"
+    plain.write_text(text.replace("[objects.material]\ndiffuse = [0.8, 0.4, 0.2]\n", ""))
+    scene = load_scene_file(plain)
+    got = meshes.build_mesh(scene.objects[0]).warnings
+    assert got == (f"{tmp_path / 'm.obj'}: material library 'lib.mtl' is missing (looked for {tmp_path / 'lib.mtl'}); "
+                   "its materials and textures are left out",)
+    (tmp_path / "lib.mtl").write_text("newmtl wood\nKd 1 1 1\nmap_Kd -s 1 1 1 grain.png\n")
+    got = meshes.build_mesh(scene.objects[0]).warnings
+    assert len(got) == 1 and f"texture 'grain.png' of material 'wood' (lib.mtl) is missing (looked for " \
+        f"{tmp_path / 'grain.png'})" in got[0], got
+    own = load_scene_file(own)
+    assert own.objects[0].material_given and meshes.build_mesh(own.objects[0]).warnings == ()
+
+
+def load_scene_file(path):
+    from hrtgl.scene import load_scene
+    return load_scene(path)
+
+
+def test_failed_command_removes_only_the_empty_folders_it_made(tmp_path, capsys):
+    bad = scene_file(tmp_path, "far = 50.0", "far = 2.0")          # nothing to render: fails in the renderer
+    made = tmp_path / "new" / "deeper" / "out"
+    rc, _ = run_main(["render", bad, *SMALL, "--out", made], capsys)
+    assert rc == 2 and not (tmp_path / "new").exists()              # every folder it made, removed
+    (tmp_path / "there").mkdir()
+    rc, _ = run_main(["render", bad, *SMALL, "--out", tmp_path / "there" / "out"], capsys)
+    assert rc == 2 and (tmp_path / "there").is_dir() and not (tmp_path / "there" / "out").exists()
+    rc, _ = run_main(["render", bad, *SMALL, "--out", tmp_path / "there"], capsys)
+    assert rc == 2 and (tmp_path / "there").is_dir()                # existed before: kept, though empty
+    full = tmp_path / "full"
+    rc, _ = run_main(["render", SCENES / "knot.toml", *SMALL, "--out", full], capsys)
+    assert rc == 0 and (full / "render.json").exists()
+    rc, _ = run_main(["render", bad, *SMALL, "--out", full, "--force"], capsys)
+    assert rc == 2 and (full / "render.json").exists()              # has content: kept
