@@ -345,6 +345,10 @@ def run_main(argv, capsys) -> tuple[int, str]:
 def test_enough_distinct_cases():
     ids = [c.id for c in CASES]
     assert len(set(ids)) == len(ids) and len(ids) >= 40
+    # docs/reliability.md says how many there are
+    import re
+    text = (ROOT / "docs" / "reliability.md").read_text()
+    assert re.search(r"holds (\d+) table-driven", text).group(1) == str(len(ids))
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
