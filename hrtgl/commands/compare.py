@@ -58,8 +58,8 @@ def run(args) -> int:
         raise HrtglError(f"{args.json} exists; use --force to overwrite")
     frames = frame_range(args.frames, scene)
     rig = resolve_rig(scene, display, **rig_overrides(args))
-    with Renderer(scene, display, rig, fill=args.fill, free_space=args.free_space, panel_pass=args.panel_pass,
-                  resolve=args.resolve, meshes=meshes) as r:
+    with Renderer(scene, display, rig, method=args.method, fill=args.fill, free_space=args.free_space,
+                  panel_pass=args.panel_pass, resolve=args.resolve, meshes=meshes) as r:
         warnings = preflight_warnings(args, scene, display, rig, meshes, frames)
         print(f"{scene.name}: {args.method} vs ecvir, {rig.views} views of {rig.view_size[0]}x{rig.view_size[1]}, "
               f"{rig.refs} refs {list(rig.ref_views)}, fill {args.fill}, resolve {args.resolve}, panel {display.width}x{display.height}, "
