@@ -3,7 +3,7 @@
 ``check`` returns one plain line per warning; ``hrtgl render``, ``compare``,
 ``batch`` and ``play`` print each on stderr before rendering (``--quiet`` keeps
 them off stderr) and record the list (``warnings`` in render.json, compare's
-``--json`` and batch.json). Three checks:
+``--json`` and batch.json). Two checks:
 
 - **references too far apart for the nearest geometry.** A point at depth z moves
   ``g d |1 - d_h / z| W / w_zpp`` pixels between neighbouring references ``g`` views
@@ -16,9 +16,12 @@ them off stderr) and record the list (``warnings`` in render.json, compare's
   2.9 to 9.1 dB). The depth is the nearest point of the scene's triangles inside
   the union of the N view frusta (exact: triangles are clipped to it), over up
   to 8 frames of the animation.
-- **the camera inside a closed mesh**: an eye (the centre camera, the first or
-  the last) inside an object's bounding box, and on the inside of its surface
-  along three rays (odd crossings on each). The views then show its inside faces.
+  When it fires, the warning also says whether the camera is inside a closed
+  mesh (the extreme case, and then the thing to change): an eye (the centre
+  camera, the first or the last) inside an object's bounding box and on the
+  inside of its surface along three rays (odd crossings on each). Inside a
+  closed mesh whose surface stays far enough (a room) is no failure, and is
+  not warned of.
 - **depth far outside the display's comfortable range.** Comfortable is at most
   one view pixel between neighbouring views (``hrtgl/fit.py``, ``--fit``); a
   point at depth z moves ``d |1 - d_h / z| W / w_zpp`` pixels. The warning fires
@@ -55,9 +58,6 @@ def check(scene: Scene, display, rig: Rig, meshes, frames=range(1)) -> list[str]
         return out   # one view, or no parallax between views: nothing to warp, nothing to fuse
     cams = CameraArray(scene.camera, rig)
     sampled = sample_frames(scene, frames)
-    for name in camera_inside(scene, meshes, cams, sampled):
-        out.append(f"the camera is inside '{name}' (a closed mesh): the views see its inside faces and the "
-                   "references cannot see what the views between them see; move [camera] position outside it")
     depth = frustum_depth_range(scene, meshes, cams, sampled)
     if depth is None:
         return out
@@ -70,10 +70,15 @@ def check(scene: Scene, display, rig: Rig, meshes, frames=range(1)) -> list[str]
     gap = reference_gap(rig)
     moved = gap * shift(z_near)
     if moved > MAX_REF_SHIFT * w:
-        out.append(f"geometry at depth {z_near:.3g} (d_h = {d_h:.3g}) moves {moved:,.0f} pixels between neighbouring "
-                   f"references ({gap} views apart), more than the {w}-pixel view width: the references cannot see "
-                   "what the views between them see (expect wrong views between them); move the camera back, or use "
-                   "more references (--refs) or a narrower --viewing-angle")
+        # inside a closed mesh is the extreme case, and then it is what to change (a room the camera
+        # stands in, walls far enough, is no failure, so alone it is not warned of)
+        inside = camera_inside(scene, meshes, cams, sampled)
+        where = (f"the camera is inside {', '.join(repr(n) for n in inside)} (a closed mesh): " if inside else "")
+        fix = ("move [camera] position out of it" if inside else "move the camera back") + \
+            ", or use more references (--refs) or a narrower --viewing-angle"
+        out.append(f"{where}geometry at depth {z_near:.3g} (d_h = {d_h:.3g}) moves {moved:,.0f} pixels between "
+                   f"neighbouring references ({gap} views apart), more than the {w}-pixel view width: the references "
+                   f"cannot see what the views between them see (expect wrong views between them); {fix}")
     worst = max(shift(z_near), shift(z_far))
     if worst > MAX_VIEW_SHIFT:
         q = cams.zpp_width / (rig.spacing * w)

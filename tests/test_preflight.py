@@ -41,10 +41,25 @@ INSIDE = ((1.1, 0.0, 0.0), (1.1, 0.0, -5.0), 0.05)
 
 def test_camera_inside_a_model_warns(tmp_path):
     found = warnings_for(knot_with_camera(tmp_path, *INSIDE), frames=range(1))
-    assert any("the camera is inside 'knot' (a closed mesh)" in w for w in found), found
     near = [w for w in found if "between neighbouring references" in w]
-    assert len(near) == 1 and "more than the 256-pixel view width" in near[0] and "--refs" in near[0], found
+    assert len(near) == 1 and near[0].startswith("the camera is inside 'knot' (a closed mesh): geometry at depth 0.05")
+    assert "more than the 256-pixel view width" in near[0] and "move [camera] position out of it" in near[0], found
     assert all("\n" not in w for w in found)
+    # just outside the tube (radius 0.31) the nearest geometry is as near, but no mesh holds the camera
+    outside = warnings_for(knot_with_camera(tmp_path, (1.1, 0.0, 0.4), (1.1, 0.0, -5.0), 0.05), frames=range(1))
+    near = [w for w in outside if "between neighbouring references" in w]
+    assert len(near) == 1 and near[0].startswith("geometry at depth") and "move the camera back" in near[0]
+
+
+def test_camera_in_a_room_is_no_failure(tmp_path):
+    """Inside a closed box 40 units across, its walls far from the rig: nothing to warn of."""
+    room = MINIMAL_SCENE.replace("far = 50.0", "far = 100.0") + (
+        '\n[[objects]]\nname = "room"\nprimitive = "box"\nparams = { extents = [40.0, 40.0, 40.0] }\n')
+    scene = load_scene(write_scene(tmp_path, room))
+    cams = CameraArray(scene.camera, resolve_rig(scene, load_display("test-small")))
+    meshes = [build_mesh(o) for o in scene.objects]
+    assert preflight.camera_inside(scene, meshes, cams) == ["room"]
+    assert warnings_for(scene) == []
 
 
 @pytest.mark.parametrize("name", ["knot", "spheres", "bumpy", "materials", "deep"])
