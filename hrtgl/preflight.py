@@ -164,7 +164,8 @@ def frustum_depth_range(scene: Scene, meshes, cams: CameraArray, frames=(0,)) ->
             const = np.concatenate([planes @ move - offsets, move[2:3]])
             z = np.empty(len(positions))
             for start in range(0, len(positions), 16 * _CHUNK):   # (bounded memory)
-                s = positions[start:start + 16 * _CHUNK] @ lin.T + const     # (V, 6 per piece + 1)
+                # (einsum: numpy's matmul of a (V, 3) by a (3, 13) is 4x slower here)
+                s = np.einsum("vk,jk->vj", positions[start:start + 16 * _CHUNK], lin) + const   # (V, 6 per piece + 1)
                 z[start:start + len(s)] = s[:, -1]
                 inside = ~(s[:, :-1] > tol).reshape(len(s), len(pieces), 6).any(-1).all(1)
                 if inside.any():   # the vertices inside first: most triangles then lie within (lo, hi)

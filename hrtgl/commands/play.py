@@ -5,7 +5,8 @@ from pathlib import Path
 
 from ..errors import HrtglError
 from ..output import prepare_out_dir, refuse_overwrite
-from .common import add_panel_pass_arg, add_scene_args, load_inputs_and_meshes, positive_int, preflight_warnings, rig_overrides
+from .common import (add_panel_pass_arg, add_scene_args, load_inputs_and_meshes, positive_int, preflight_warnings,
+                     rig_overrides)
 
 
 def add_parser(sub):
