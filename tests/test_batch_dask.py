@@ -1,5 +1,6 @@
 """hrtgl batch on Dask distributed: a LocalCluster of 2 worker processes on 127.0.0.1; the frames
 must equal the single-process render pixel for pixel; resume keeps complete frames."""
+import json
 import os
 import subprocess
 import sys
@@ -107,6 +108,7 @@ def test_cli(ctx, cluster, tmp_path, knot, small_display):
     assert res.returncode == 0, res.stderr
     assert res.stdout.splitlines()[0] == str(out / "batch.json")
     assert "2 frames rendered" in res.stdout
+    assert json.loads((out / "batch.json").read_text())["warnings"] == [] and "hrtgl: warning" not in res.stderr
     rig = resolve_rig(knot, small_display, views=6)
     with Renderer(knot, small_display, rig, ctx=ctx) as r:
         for f in (10, 11):
