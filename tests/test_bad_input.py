@@ -11,6 +11,7 @@ width 0 and 99999, negative period, unknown [lens] key, unknown profile, --views
 """
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import MINIMAL_SCENE, SCENES, write_scene
+from helpers import MINIMAL_SCENE, SCENES, write_scene
 from hrtgl import preflight
 from hrtgl.cameras import CameraArray, resolve_rig
 from hrtgl.cli import main

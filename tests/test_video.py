@@ -178,7 +178,7 @@ def test_render_video_failure_leaves_nothing(tmp_path, monkeypatch, capsys, fail
     else:
         last = err.rstrip("\n").split("\n")[-1]   # after the progress bar: the error, one line
         assert rc == 2 and last.startswith("hrtgl: error: the GPU fell over; no video written"), err
-    assert list(out.iterdir()) == []
+    assert not out.exists()   # the folder the command made for the video is removed, being empty
 
 
 def test_interleave_quilt_video(tmp_path, small_display):
