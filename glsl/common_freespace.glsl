@@ -17,7 +17,7 @@
 // Needs: common_camera.glsl, common_gbuffer.glsl, ref_depth, ref_view, px_per_unit, far_depth and
 // the bounds buffer.
 
-layout(std430, binding = BOUNDS_BUFFER) readonly buffer Bounds { float bounds[]; };  // [(ref * VIEW_H + y) * BOUNDS_STRIDE]: row min, row max, block mins
+layout(std430, binding = BOUNDS_BUFFER) readonly buffer Bounds { float bounds[]; };  // [(ref * VIEW_H + y) * BOUNDS_STRIDE]: row min, first drawn column, block mins (depthbounds.comp)
 
 float ref_z(int r, int col, int y) {
     float d = texelFetch(ref_depth, ivec3(col, y, r), 0).r;
@@ -73,6 +73,10 @@ bool background_seen(int v, int x, int y) {
     float t_lo = z_lo >= FREE_INF ? 0.0 : zero_parallax / far_depth;
     int c0 = int(floor(u_inf + D * t_lo + g));
     int c1 = int(floor(u_inf + D * t_hi + g));
+    // no surface in that stretch of the row: all of it is free (the walk would say so, block by block)
+    int lo_c = min(c0, c1), hi_c = max(c0, c1);
+    if (lo_c >= 0 && hi_c < ref_size.x
+            && (hi_c < int(bounds[base + 1]) || lo_c > int(bounds[BOUNDS_MAX_BASE + base + 1]))) return true;
     int step = c1 >= c0 ? 1 : -1;
     int c = c0;
     for (int n = 0; n <= 2 * ref_size.x; ++n) {

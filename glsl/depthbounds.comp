@@ -1,6 +1,7 @@
 #version 430
-// Stage 2b, first: per reference row, the nearest and the farthest view depth of a
-// surface it sees, and the minimum of every BOUNDS_BLOCK columns, for the free-space test of background
+// Stage 2b, first: per reference row, the nearest view depth of a surface it sees, the
+// first and the last column where it sees one (the last at BOUNDS_MAX_BASE on), and the
+// minimum of every BOUNDS_BLOCK columns, for the free-space test of background
 // samples (common_freespace.glsl); and the maximum of every BOUNDS_BLOCK columns (from
 // BOUNDS_MAX_BASE on, the same layout) for farwarp.comp. Nothing drawn counts as FREE_INF.
 // One invocation per (row, reference).
@@ -19,7 +20,7 @@ void main() {
     int r = row / VIEW_H;
     int base = (r * VIEW_H + y) * BOUNDS_STRIDE;
     float row_min = FREE_INF;
-    float row_max = 0.0;      // the farthest surface (0: nothing drawn in the row)
+    int first = ref_size.x, last = -1;   // the first and last column drawn
     float block_min = FREE_INF;
     float block_max = 0.0;
     for (int c = 0; c < ref_size.x; ++c) {
@@ -27,7 +28,10 @@ void main() {
         float z = d <= 0.0 ? FREE_INF : linear_depth(d, near_plane, far_plane);
         block_min = min(block_min, z);
         block_max = max(block_max, z);
-        if (z < FREE_INF) row_max = max(row_max, z);
+        if (z < FREE_INF) {
+            first = min(first, c);
+            last = c;
+        }
         if (c % BOUNDS_BLOCK == BOUNDS_BLOCK - 1 || c == ref_size.x - 1) {
             bounds[base + 2 + c / BOUNDS_BLOCK] = block_min;
             bounds[BOUNDS_MAX_BASE + base + 2 + c / BOUNDS_BLOCK] = block_max;
@@ -37,5 +41,6 @@ void main() {
         }
     }
     bounds[base] = row_min;
-    bounds[base + 1] = row_max;
+    bounds[base + 1] = float(first);
+    bounds[BOUNDS_MAX_BASE + base + 1] = float(last);
 }

@@ -19,7 +19,7 @@ from .context import create_context, renderer_string
 from .display import Display
 from .errors import HrtglError
 from .methods import REGISTRY
-from .rig import DEFAULT_FILL, DEFAULT_RESOLVE, FILLS, RESOLVES, Rig, resolve_rig
+from .rig import DEFAULT_FILL, DEFAULT_FREE_SPACE, DEFAULT_RESOLVE, FILLS, RESOLVES, Rig, resolve_rig
 from .scene import Scene
 from .shaders import ProgramCache
 from .stages.common import StageTimer, scene_defines
@@ -50,7 +50,7 @@ class Renderer:
     """
 
     def __init__(self, scene: Scene, display: Display, rig: Rig | None = None, *, method: str = "hrt",
-                 fill: str = DEFAULT_FILL, free_space: bool = False, ctx=None, warp_refs: int | None = None,
+                 fill: str = DEFAULT_FILL, free_space: bool = DEFAULT_FREE_SPACE, ctx=None, warp_refs: int | None = None,
                  panel_pass: str = "auto", resolve: str = DEFAULT_RESOLVE, meshes=None, **rig_overrides):
         self._check_method(method)
         self._check_fill(fill)

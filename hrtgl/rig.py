@@ -33,6 +33,7 @@ FILLS = ("linear", "background")   # the row fill (Eq. 5): interpolate, or prefe
 RESOLVES = ("fill", "trace")       # the dense pixels no reference sample stands for: filled, or traced
 DEFAULT_FILL = "linear"
 DEFAULT_RESOLVE = "trace"
+DEFAULT_FREE_SPACE = True         # HRT's background samples only where some reference sees the ray free
 
 
 def spacing_from_angle(angle_deg: float, zero_parallax: float, views: int) -> float:

@@ -14,8 +14,9 @@ from hrtgl.stages.floor import FloorPass
 @pytest.fixture(scope="module")
 def spheres_run(ctx, small_display):
     scene = load_scene(SCENES / "spheres.toml")
-    # with the row fill, HRT and DIBR share one dense stage (DIBR never traces)
-    with Renderer(scene, small_display, ctx=ctx, views=8, refs=3, resolve="fill") as r:
+    # with the row fill and no free-space test, HRT and DIBR share one dense stage (DIBR
+    # never traces, nor tests free space)
+    with Renderer(scene, small_display, ctx=ctx, views=8, refs=3, resolve="fill", free_space=False) as r:
         truth = r.views(0, method="ecvir")
         hrt = r.views(0, method="hrt")
         hrt_keys = r.method_impl("hrt").dense().read_keys().copy()

@@ -145,9 +145,11 @@ def add_panel_pass_arg(p) -> None:
 
 
 def add_free_space_arg(p) -> None:
-    p.add_argument("--free-space", action="store_true",
-                   help="keep a background sample only where some reference sees the pixel's whole ray "
-                        "free (fewer background leaks in disocclusions; a costlier hole fill)")
+    from ..rig import DEFAULT_FREE_SPACE
+    p.add_argument("--free-space", action=argparse.BooleanOptionalAction, default=DEFAULT_FREE_SPACE,
+                   help="HRT keeps a background sample only where some reference sees the pixel's whole ray "
+                        "free; the others are traced or filled like holes (no background leaking into "
+                        "disocclusions; costs a pass over the background pixels; default on; DIBR never)")
 
 
 def rig_record(rig) -> dict:

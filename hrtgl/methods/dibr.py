@@ -40,9 +40,10 @@ class DIBR(Method):
         return views, records
 
     def dense(self) -> DenseViews:
-        # HRT's dense stage itself (same cache entry, same programs): identical warping,
-        # always with the row fill (DIBR has no G-buffer to trace into)
-        return self.r.method_impl("hrt").dense("fill")
+        # HRT's dense stage itself (same programs): identical warping, always with the row
+        # fill (DIBR has no G-buffer to trace into) and without the free-space test (the
+        # seed's colour-DIBR baseline)
+        return self.r.method_impl("hrt").dense("fill", free_space=False)
 
     def dense_stats(self) -> dict[str, int]:
         return self.dense().stats()

@@ -38,22 +38,25 @@ class HRT(Method):
         return r.stage("gbuffers", (rig.refs, size, extra),
                        lambda: GBuffers(r.ctx, r.programs, size, rig.refs, extra_layers=extra))
 
-    def _dense_name(self, resolve: str) -> str:
-        return "dense" if resolve == "fill" else f"dense_{resolve}"
+    @staticmethod
+    def _dense_name(resolve: str, free_space: bool) -> str:
+        return ("dense" if resolve == "fill" else f"dense_{resolve}") + ("_free" if free_space else "")
 
-    def dense(self, resolve: str | None = None) -> DenseViews:
-        """The dense stage for ``resolve`` (default: the renderer's); DIBR shares the fill one."""
+    def dense(self, resolve: str | None = None, free_space: bool | None = None) -> DenseViews:
+        """The dense stage for ``resolve`` and ``free_space`` (default: the renderer's); DIBR's
+        is the fill one without the free-space test."""
         r = self.r
         rig = r.rig
         resolve = resolve or r.resolve
+        free_space = r.free_space if free_space is None else free_space
         capacity = r.cams.ref_size[0] * r.cams.ref_size[1] * self.trace_layers() if resolve == "trace" else None
-        key = (rig.views, rig.refs, rig.view_size, r.layout, r.fill, r.warp_refs, r.free_space, capacity)
+        key = (rig.views, rig.refs, rig.view_size, r.layout, r.fill, r.warp_refs, free_space, capacity)
 
         def build():
             trace_list = TraceList(r.ctx, capacity) if capacity else None
-            return DenseViews(r.ctx, r.programs, r.cams, r.layout, r.fill, r.warp_refs, free_space=r.free_space,
+            return DenseViews(r.ctx, r.programs, r.cams, r.layout, r.fill, r.warp_refs, free_space=free_space,
                               trace_list=trace_list)
-        return r.stage(self._dense_name(resolve), key, build)
+        return r.stage(self._dense_name(resolve, free_space), key, build)
 
     def resolver(self) -> TraceResolve:
         r = self.r
@@ -91,7 +94,7 @@ class HRT(Method):
         ('unfilled'), and with --resolve trace the pixels traced ('traced') and those past
         the trace list's capacity that were filled instead ('untraced'); over all views."""
         r = self.r
-        name = self._dense_name(r.resolve)
+        name = self._dense_name(r.resolve, r.free_space)
         if name not in r._stages:
             raise HrtglError("no HRT frame has been rendered yet")
         stats = self.dense().stats()

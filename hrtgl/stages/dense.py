@@ -114,7 +114,7 @@ class DenseViews:
                      MASK_WORDS=math.ceil(w / 32), FAR_ROWS_BUFFER=FAR_ROWS_BUFFER,
                      WG_X=REPROJECT_WG[0], WG_Y=REPROJECT_WG[1], **layout.defines())
         # references are at most twice the view width (cameras.guard_pixels caps the guard band)
-        self.bounds_stride = 2 + math.ceil(2 * w / BOUNDS_BLOCK) + 1   # row min, row max, block mins
+        self.bounds_stride = 2 + math.ceil(2 * w / BOUNDS_BLOCK) + 1   # row min, first drawn column, block mins
         extra.update(BOUNDS_BLOCK=BOUNDS_BLOCK, BOUNDS_STRIDE=self.bounds_stride,
                      BOUNDS_MAX_BASE=self.refs * h * self.bounds_stride)   # then the block maxima
         # the farther references, for what the bracketing pair leaves empty

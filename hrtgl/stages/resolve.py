@@ -30,7 +30,7 @@ from .common import (ATTRIBUTE_IMAGE, CRACK_SURFACE, KEY_IMAGE, LINK_IMAGE, RESO
                      UNIT_REF_ATTRIBUTES, UNIT_REF_DEPTH, barrier, defines, set_camera, set_uniform)
 
 LIST_HEADER = 16   # uvec4: workgroups x, y, z of resolve.comp, pixels listed
-TRACE_SHARE = 0.05  # room for tracing this share of all dense pixels ...
+TRACE_SHARE = 0.15  # room for tracing this share of all dense pixels ...
 TRACE_FLOOR = 1 << 22  # ... or for this many (every pixel of a smaller rig: no overflow there)
 EDGES_WG = 64
 SAME_CENTRE = 1e-3  # pixels: a dense pixel's centre this close to its sample's is that sample (edges.comp)
