@@ -41,6 +41,7 @@ from hrtgl.errors import HrtglError  # noqa: E402
 from hrtgl.metrics import count_nonfinite, psnr_per_view  # noqa: E402
 from hrtgl.output import atomic_write_bytes, write_json  # noqa: E402
 from hrtgl.renderer import Renderer  # noqa: E402
+from hrtgl.rig import DEFAULT_FREE_SPACE  # noqa: E402
 from hrtgl.scene import load_scene  # noqa: E402
 
 SHIPPED = ["knot", "bumpy", "city", "spheres", "deep", "materials"]
@@ -120,7 +121,7 @@ def meets(res: dict) -> bool:
 
 def table(rows: list[dict], meta: dict) -> str:
     dibr = all("dibr" in row for row in rows)
-    lines = [f"HRT{' with --free-space' if meta['free_space'] else ''} against ECVIR, {meta['views']} views of "
+    lines = [f"HRT{'' if meta['free_space'] else ' with --no-free-space'} against ECVIR, {meta['views']} views of "
              f"{meta['view_size'][0]}x{meta['view_size'][1]}, {meta['refs']} references, {meta['display']} panel; "
              f"PSNR in dB over all views and over the new (non-reference) views, with --resolve fill (the row "
              f"fill) and --resolve trace; traced: the share of all dense pixels traced; background leak (the "
@@ -158,16 +159,17 @@ def main(argv=None) -> int:
                     help="shipped scene names, scene files, folders of scene files; comma-separated")
     ap.add_argument("--out", type=Path, default=ROOT / "docs")
     ap.add_argument("--stem", help="output file name without .json/.md (default: quality, "
-                    "or quality-free-space with --free-space)")
+                    "or quality-no-free-space with --no-free-space)")
     ap.add_argument("--dibr", action="store_true", help="also colour-DIBR on the new views, and HRT's lead over it")
-    ap.add_argument("--free-space", action="store_true", help="with the free-space test of background samples "
-                    "(writes quality-free-space.{json,md})")
+    ap.add_argument("--free-space", action=argparse.BooleanOptionalAction, default=DEFAULT_FREE_SPACE,
+                    help="HRT with the free-space test of background samples (default on, as hrtgl's; "
+                    "--no-free-space writes quality-no-free-space.{json,md})")
     ap.add_argument("--readme", type=Path, metavar="FILE",
                     help="also put the table into FILE's block <!-- quality:STEM:begin --> ... <!-- quality:STEM:end -->")
     ap.add_argument("--readme-only", action="store_true",
                     help="measure nothing: put the table last written (OUT/STEM.md) into --readme's block")
     args = ap.parse_args(argv)
-    stem = args.stem or ("quality-free-space" if args.free_space else "quality")
+    stem = args.stem or ("quality" if args.free_space else "quality-no-free-space")
     if args.readme_only:
         if args.readme is None:
             print("quality_table: error: --readme-only needs --readme FILE", file=sys.stderr)
