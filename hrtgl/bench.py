@@ -41,12 +41,12 @@ import numpy as np
 
 from .errors import HrtglError
 from .output import atomic_write_bytes, prepare_out_dir, write_json
-from .rig import DEFAULT_FILL, DEFAULT_RESOLVE
+from .rig import DEFAULT_FILL, DEFAULT_RESOLVE, RESOLVES
 
 FORMAT = "hrtgl-bench/1"
 RESULTS = "results.json"
 TABLES = "tables.md"
-SWEEPS = ("table3", "table4", "fig10", "fig12", "fig13", "fig14-views", "fig14-size", "fig14-refs",
+SWEEPS = ("table3", "table4", "fig10", "scenes", "fig12", "fig13", "fig14-views", "fig14-size", "fig14-refs",
           "fig14-triangles")
 NAMES = SWEEPS + ("all", "charts")
 DENSE_STAGES = ("clear", "reproject", "free_space", "holefill", "edges", "trace")   # stage 2, as timed
@@ -73,6 +73,7 @@ class Settings:
     views_list: list[int] = field(default_factory=lambda: [10, 25, 50, 100, 200])
     sizes: list[tuple[int, int]] = field(default_factory=lambda: [(256, 192), (512, 384), (768, 576), (1024, 768)])
     refs_list: list[int] = field(default_factory=lambda: [1, 2, 3, 4, 6, 8])
+    scene_refs: list[int] = field(default_factory=lambda: [2, 4, 8])   # the per-scene sweep's HRT settings
     blocks: list[int] = field(default_factory=lambda: [1, 3, 8, 16, 42, 76])   # ~870 .. 5.0 M triangles
     shininess: list[float] = field(default_factory=lambda: [0.0, 8.0, 32.0, 128.0, 512.0])
     methods: list[str] | None = None      # None: hrt, dibr, ecvir (and brt where registered)
@@ -89,7 +90,7 @@ class Settings:
     def quick(cls, **changes) -> "Settings":
         base = cls(display="test-small", views=8, view_size=(64, 48), refs=2, fig14_refs=2, frames=1,
                    table_scenes=["knot", "deep"], views_list=[4, 8], sizes=[(32, 24), (64, 48)],
-                   refs_list=[1, 2, 3], blocks=[1, 2], shininess=[0.0, 32.0])
+                   refs_list=[1, 2, 3], scene_refs=[2, 3], blocks=[1, 2], shininess=[0.0, 32.0])
         return replace(base, **{k: v for k, v in changes.items() if v is not None})
 
 
@@ -275,6 +276,7 @@ class Job:
     refs: int
     methods: tuple[str, ...]
     frames: int
+    resolve: str | None = None   # HRT's --resolve for this job (None: the run's)
 
 
 def record_key(scene_id: str, display_id: str, method: str, views: int, view_size, refs: int, fill: str,
@@ -307,6 +309,18 @@ def plan(name: str, s: Settings) -> list[Job]:
         return [Job(spec(sc), methods=("hrt",), **base) for sc in shipped_scenes(s)]
     if name == "fig10":
         return [Job(spec(sc), methods=warping, **base) for sc in shipped_scenes(s)]
+    if name == "scenes":
+        # per scene, speed against accuracy: HRT with several reference counts and both ways of
+        # resolving what no reference saw, beside DIBR, BRT and ECVIR at the Table 3 rig
+        jobs = []
+        for sc in shipped_scenes(s):
+            jobs.append(Job(spec(sc), methods=table3, **dict(base, frames=s.psnr_frames)))
+            for m in s.scene_refs:
+                for resolve in RESOLVES:
+                    if "hrt" in methods and (m, resolve) != (s.refs, s.resolve):
+                        jobs.append(Job(spec(sc), methods=("hrt",), resolve=resolve,
+                                        **dict(base, refs=min(m, s.views), frames=s.psnr_frames)))
+        return jobs
     if name == "fig12":
         return [Job(spec(s.fig14_scene), methods=("hrt",), **dict(base, refs=m)) for m in s.refs_list]
     if name == "fig13":
@@ -443,7 +457,7 @@ class Bench:
     def _keys(self, job: Job, display_id: str) -> list[tuple[str, str]]:
         s = self.settings
         return [(m, record_key(job.scene.id, display_id, m, job.views, job.view_size, job.refs, s.fill,
-                                  s.resolve))
+                                  job.resolve or s.resolve))
                 for m in job.methods]
 
     def run(self, names) -> dict:
@@ -496,7 +510,8 @@ class Bench:
         display, _ = self.variants.display_for(s.display, first.views)
         by_rig: dict[tuple, list] = {}
         for key, (job, method) in items.items():
-            by_rig.setdefault((job.views, job.view_size, job.refs), []).append((key, job, method))
+            by_rig.setdefault((job.views, job.view_size, job.refs, job.resolve or s.resolve), []).append(
+                (key, job, method))
         with Renderer(scene, display, ctx=self.ctx, fill=s.fill, resolve=s.resolve, panel_pass=s.panel_pass,
                       views=first.views, refs=first.refs,
                       view_size=first.view_size) as r:
@@ -504,8 +519,9 @@ class Bench:
             fbo = self.ctx.framebuffer(color_attachments=[rb])
             truth, truth_key = None, None
             try:
-                for (views, size, refs), entries in by_rig.items():
+                for (views, size, refs, resolve), entries in by_rig.items():
                     r.set_rig(views=views, view_size=tuple(size), refs=min(refs, views))
+                    r.set_resolve(resolve)
                     if truth_key != (views, size):
                         truth, truth_key = None, None
                     # ECVIR last in every round: after the last one its frame is the PSNR truth
@@ -567,7 +583,8 @@ class Bench:
                 "viewing_angle": rig.viewing_angle, "fill": s.fill,
                 # what each method does with the pixels no reference saw: DIBR always fills,
                 # ECVIR and BRT have no such pixels
-                "resolve": s.resolve if method == "hrt" else ("fill" if method == "dibr" else None),
+                "resolve": r.resolve if method == "hrt" else ("fill" if method == "dibr" else None),
+                "free_space": r.free_space if method == "hrt" else (False if method == "dibr" else None),
                 "panel_pass": s.panel_pass, "panel_path": r.panel_pass_for(method),
                 "frames": frames, "warmup": s.warmup, "first_frame_ms": first[key],
                 "frame_ms": statistics.median(t["total"] for t in runs[key]),
@@ -834,7 +851,7 @@ def tables_markdown(data: dict, summary: dict, chart_dir: str = ".") -> str:
 
 # ---------------------------------------------------------------------------- charts
 
-CHARTS = [("speed-accuracy", "frame time vs mean PSNR, Pareto front"), ("table3", "Table 3: frame time per scene"),
+CHARTS = [("speed-accuracy", "per scene: frame time vs PSNR of the new views, Pareto front"), ("table3", "Table 3: frame time per scene"),
           ("table4", "Table 4: HRT stages per scene"), ("fig10", "Fig. 10: PSNR per scene"),
           ("fig12", "Fig. 12: PSNR vs reference count"), ("fig13", "Fig. 13: PSNR vs shininess"),
           ("fig14-views", "Fig. 14: frame time vs views"), ("fig14-size", "Fig. 14: frame time vs view size"),
@@ -856,6 +873,52 @@ def pyplot():
     return plt
 
 
+def setting_label(rec: dict) -> str:
+    """A measurement's method and setting, as the per-scene chart labels it."""
+    if rec["method"] == "hrt":
+        return f"HRT m{rec['refs']} {rec.get('resolve') or ''}".strip()
+    if rec.get("refs"):
+        return f"{rec['method'].upper()} m{rec['refs']}"
+    return rec["method"].upper()
+
+
+def scene_front(recs: list[dict]) -> list[dict]:
+    """The measurements of one scene that nothing beats, by time: faster than ECVIR (exact,
+    so it beats everything slower) and not beaten in both time and PSNR by another; then
+    ECVIR itself."""
+    ecvir = next((r for r in recs if r["method"] == "ecvir"), None)
+    pts = [r for r in recs if r.get("psnr_mean") is not None
+           and (ecvir is None or r["frame_ms"] < ecvir["frame_ms"])]
+    front = [pts[i] for i in pareto([(r["frame_ms"], r["psnr_mean"]) for r in pts])]
+    return front + ([ecvir] if ecvir is not None else [])
+
+
+def speed_accuracy_panel(ax, recs: list[dict], title: str) -> None:
+    """One scene's panel of the speed-accuracy chart."""
+    pts = [r for r in recs if r.get("psnr_mean") is not None]
+    ecvir = next((r for r in recs if r["method"] == "ecvir"), None)
+    top = max([r["psnr_mean"] for r in pts] + [30.0]) + 4.0     # where ECVIR (exact) is drawn
+    for r in pts:
+        ax.scatter([r["frame_ms"]], [r["psnr_mean"]], s=20, color=COLORS.get(r["method"]), zorder=3)
+        ax.annotate(setting_label(r), (r["frame_ms"], r["psnr_mean"]), fontsize=6, xytext=(3, 2),
+                    textcoords="offset points")
+    if ecvir is not None:
+        ax.axvline(ecvir["frame_ms"], color=COLORS["ecvir"], lw=0.8, alpha=0.6)
+        ax.scatter([ecvir["frame_ms"]], [top], marker="*", s=60, color=COLORS["ecvir"], zorder=3)
+        ax.annotate("ECVIR (exact)", (ecvir["frame_ms"], top), fontsize=6, xytext=(3, -8), textcoords="offset points")
+    front = scene_front(recs)
+    if front:
+        xs = [r["frame_ms"] for r in front]
+        ys = [top if r["method"] == "ecvir" else r["psnr_mean"] for r in front]
+        ax.step(xs, ys, where="post", color="k", lw=0.8)
+    ax.set_xscale("log")
+    ax.set_title(title, fontsize=9)
+    ax.set_xlabel("frame time (ms, log)", fontsize=7)
+    ax.set_ylabel("PSNR, new views (dB)", fontsize=7)
+    ax.tick_params(labelsize=6)
+    ax.grid(True, which="both", alpha=0.3)
+
+
 def draw_charts(data: dict, out: Path) -> list[Path]:
     """Every chart whose data exist, as PNG files in ``out``; returns their paths."""
     plt = pyplot()
@@ -874,27 +937,20 @@ def draw_charts(data: dict, out: Path) -> list[Path]:
         atomic_write_bytes(path, buf.getvalue())
         written.append(path)
 
-    # speed vs accuracy: every measurement with a PSNR
-    pts = [r for r in data["records"].values() if r.get("psnr_mean") is not None]
-    if data["records"]:
-        fig, ax = plt.subplots(figsize=(7.5, 5))
-        for method in dict.fromkeys(r["method"] for r in pts):
-            sel = [r for r in pts if r["method"] == method]
-            ax.scatter([r["frame_ms"] for r in sel], [r["psnr_mean"] for r in sel], s=18, alpha=0.8,
-                       color=COLORS.get(method), label=method.upper())
-        if pts:
-            xy = [(r["frame_ms"], r["psnr_mean"]) for r in pts]
-            front = [xy[i] for i in pareto(xy)]
-            ax.step([p[0] for p in front], [p[1] for p in front], where="post", color="k", lw=1, label="Pareto front")
-        ecvir = [r["frame_ms"] for r in data["records"].values() if r["method"] == "ecvir"]
-        for i, t in enumerate(ecvir):
-            ax.axvline(t, color=COLORS["ecvir"], lw=0.5, alpha=0.4, label="ECVIR (ground truth)" if i == 0 else None)
-        ax.set_xscale("log")
-        ax.set_xlabel("frame time (ms, log)")
-        ax.set_ylabel("PSNR against ECVIR (dB, mean over new views)")
-        ax.set_title("Speed vs accuracy, every method and configuration measured")
-        ax.legend(fontsize=8)
-        ax.grid(True, which="both", alpha=0.3)
+    # speed vs accuracy, one panel per scene: the "scenes" sweep (else Table 3 and Fig. 10)
+    per_scene = _sweep_records(data, "scenes") or (_sweep_records(data, "table3") + _sweep_records(data, "fig10"))
+    scenes = list(dict.fromkeys(r["scene"] for r in per_scene))
+    if scenes:
+        cols = min(3, len(scenes))
+        rows_n = math.ceil(len(scenes) / cols)
+        fig, axes = plt.subplots(rows_n, cols, figsize=(4.6 * cols, 3.6 * rows_n + 0.6), squeeze=False)
+        for ax, scene in zip(axes.flat, scenes):
+            speed_accuracy_panel(ax, [r for r in per_scene if r["scene"] == scene], scene)
+        for ax in list(axes.flat)[len(scenes):]:
+            ax.set_visible(False)
+        fig.suptitle("Speed vs accuracy per scene: frame time against PSNR of the new views; black: the "
+                     "Pareto front, ending at ECVIR (exact)", fontsize=9)
+        fig.tight_layout(rect=(0, 0.02, 1, 0.96))
         save(fig, "speed-accuracy")
 
     if "table3" in summary:

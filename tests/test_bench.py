@@ -48,9 +48,13 @@ def test_quick_results_json(quick):
                 # what every dense stage runs (free_space, edges, trace come with their options)
                 assert rec["floor_ms"] > 0 and {"clear", "reproject", "holefill"} <= set(rec["stages_ms"])
                 assert rec["dense_ms"] == pytest.approx(sum(rec["stages_ms"].get(k, 0.0) for k in bench.DENSE_STAGES))
-            # HRT resolves as asked (quick settings: the default, trace); DIBR always fills
-            assert rec["resolve"] == {"hrt": "trace", "dibr": "fill"}.get(rec["method"])
-            if rec["method"] == "hrt":
+            # HRT resolves as asked (quick settings: the default, trace, but the per-scene sweep
+            # measures both); DIBR always fills
+            want = {"hrt": "trace", "dibr": "fill"}.get(rec["method"])
+            if name == "scenes" and rec["method"] == "hrt":
+                want = key.rsplit("/", 1)[-1]
+            assert rec["resolve"] == want, key
+            if rec["resolve"] == "trace" and rec["method"] == "hrt":
                 assert {"edges", "trace"} <= set(rec["stages_ms"])
     methods = {r["method"] for r in data["records"].values()}
     assert {"hrt", "dibr", "ecvir"} <= methods
@@ -63,6 +67,16 @@ def test_quick_results_json(quick):
     tris = [r["triangles"] for r in s["fig14-triangles"]]
     assert tris == [1 * 866 + 2, 4 * 866 + 2]      # city blocks 1 and 2, plus the ground quad
     assert s["crossover"]["how"] in ("interpolated", "below-range", "never")
+    # the per-scene sweep: HRT at each reference count, fill and trace, beside the others
+    per = [data["records"][k] for k in data["sweeps"]["scenes"]["keys"]]
+    for scene in ("knot", "deep"):
+        got = {(r["method"], r["refs"], r["resolve"]) for r in per if r["scene"] == scene}
+        assert {("hrt", m, rv) for m in (2, 3) for rv in ("fill", "trace")} <= got
+        assert {"dibr", "ecvir"} <= {m for m, _, _ in got}
+        front = bench.scene_front([r for r in per if r["scene"] == scene])
+        assert front[-1]["method"] == "ecvir"     # exact: the front ends there
+        times = [r["frame_ms"] for r in front]
+        assert times == sorted(times) and all(r["frame_ms"] < front[-1]["frame_ms"] for r in front[:-1])
 
 
 def test_quick_charts_and_tables(quick):
