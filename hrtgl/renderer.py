@@ -19,7 +19,7 @@ from .context import create_context, renderer_string
 from .display import Display
 from .errors import HrtglError
 from .methods import REGISTRY
-from .rig import DEFAULT_FILL, DEFAULT_FREE_SPACE, DEFAULT_RESOLVE, FILLS, RESOLVES, Rig, resolve_rig
+from .rig import DEFAULT_FILL, DEFAULT_FREE_SPACE, DEFAULT_RESOLVE, free_space_for, FILLS, RESOLVES, Rig, resolve_rig
 from .scene import Scene
 from .shaders import ProgramCache
 from .stages.common import StageTimer, scene_defines
@@ -50,7 +50,7 @@ class Renderer:
     """
 
     def __init__(self, scene: Scene, display: Display, rig: Rig | None = None, *, method: str = "hrt",
-                 fill: str = DEFAULT_FILL, free_space: bool = DEFAULT_FREE_SPACE, ctx=None, warp_refs: int | None = None,
+                 fill: str = DEFAULT_FILL, free_space: bool | None = DEFAULT_FREE_SPACE, ctx=None, warp_refs: int | None = None,
                  panel_pass: str = "auto", resolve: str = DEFAULT_RESOLVE, meshes=None, **rig_overrides):
         self._check_method(method)
         self._check_fill(fill)
@@ -62,7 +62,7 @@ class Renderer:
         self.display = display
         self.method = method
         self.fill = fill
-        self.free_space = bool(free_space)
+        self._free_space = None if free_space is None else bool(free_space)
         self.warp_refs = warp_refs
         self._own_ctx = ctx is None
         self.ctx = ctx if ctx is not None else create_context()
@@ -169,6 +169,11 @@ class Renderer:
         if self.panel_pass != "auto":
             return self.panel_pass
         return choose_panel_pass("auto", method, self.rig.views, self.rig.view_size, self.display.size)
+
+    @property
+    def free_space(self) -> bool:
+        """Whether HRT runs the free-space test (as asked; by default with --resolve trace)."""
+        return free_space_for(self._free_space, self.resolve)
 
     def set_resolve(self, resolve: str) -> None:
         """'fill' or 'trace' (see the class docstring)."""

@@ -33,7 +33,15 @@ FILLS = ("linear", "background")   # the row fill (Eq. 5): interpolate, or prefe
 RESOLVES = ("fill", "trace")       # the dense pixels no reference sample stands for: filled, or traced
 DEFAULT_FILL = "linear"
 DEFAULT_RESOLVE = "trace"
-DEFAULT_FREE_SPACE = True         # HRT's background samples only where some reference sees the ray free
+DEFAULT_FREE_SPACE = None         # HRT's free-space test: None = with --resolve trace only (free_space_for)
+
+
+def free_space_for(free_space: bool | None, resolve: str) -> bool:
+    """Whether HRT runs the free-space test of background samples: as asked, else with
+    --resolve trace (it turns unproven background into holes, which the trace resolves
+    exactly; the row fill would fill them from the neighbours, worse than the background
+    they replace: knot 40.8 -> 38.0 dB mean, measured)."""
+    return bool(free_space) if free_space is not None else resolve == "trace"
 
 
 def spacing_from_angle(angle_deg: float, zero_parallax: float, views: int) -> float:

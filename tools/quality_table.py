@@ -121,7 +121,9 @@ def meets(res: dict) -> bool:
 
 def table(rows: list[dict], meta: dict) -> str:
     dibr = all("dibr" in row for row in rows)
-    lines = [f"HRT{'' if meta['free_space'] else ' with --no-free-space'} against ECVIR, {meta['views']} views of "
+    fs = {None: " (the free-space test with trace only, hrtgl's default)", True: " with --free-space",
+          False: " with --no-free-space"}[meta["free_space"]]
+    lines = [f"HRT{fs} against ECVIR, {meta['views']} views of "
              f"{meta['view_size'][0]}x{meta['view_size'][1]}, {meta['refs']} references, {meta['display']} panel; "
              f"PSNR in dB over all views and over the new (non-reference) views, with --resolve fill (the row "
              f"fill) and --resolve trace; traced: the share of all dense pixels traced; background leak (the "
@@ -158,18 +160,18 @@ def main(argv=None) -> int:
     ap.add_argument("--scenes", default=",".join(SHIPPED),
                     help="shipped scene names, scene files, folders of scene files; comma-separated")
     ap.add_argument("--out", type=Path, default=ROOT / "docs")
-    ap.add_argument("--stem", help="output file name without .json/.md (default: quality, "
-                    "or quality-no-free-space with --no-free-space)")
+    ap.add_argument("--stem", help="output file name without .json/.md (default: quality; "
+                    "quality-free-space with --free-space, quality-no-free-space with --no-free-space)")
     ap.add_argument("--dibr", action="store_true", help="also colour-DIBR on the new views, and HRT's lead over it")
     ap.add_argument("--free-space", action=argparse.BooleanOptionalAction, default=DEFAULT_FREE_SPACE,
-                    help="HRT with the free-space test of background samples (default on, as hrtgl's; "
-                    "--no-free-space writes quality-no-free-space.{json,md})")
+                    help="HRT with or without the free-space test of background samples in both columns "
+                    "(default: as hrtgl, with trace only)")
     ap.add_argument("--readme", type=Path, metavar="FILE",
                     help="also put the table into FILE's block <!-- quality:STEM:begin --> ... <!-- quality:STEM:end -->")
     ap.add_argument("--readme-only", action="store_true",
                     help="measure nothing: put the table last written (OUT/STEM.md) into --readme's block")
     args = ap.parse_args(argv)
-    stem = args.stem or ("quality" if args.free_space else "quality-no-free-space")
+    stem = args.stem or {None: "quality", True: "quality-free-space", False: "quality-no-free-space"}[args.free_space]
     if args.readme_only:
         if args.readme is None:
             print("quality_table: error: --readme-only needs --readme FILE", file=sys.stderr)

@@ -149,7 +149,8 @@ def add_free_space_arg(p) -> None:
     p.add_argument("--free-space", action=argparse.BooleanOptionalAction, default=DEFAULT_FREE_SPACE,
                    help="HRT keeps a background sample only where some reference sees the pixel's whole ray "
                         "free; the others are traced or filled like holes (no background leaking into "
-                        "disocclusions; costs a pass over the background pixels; default on; DIBR never)")
+                        "disocclusions; costs a pass over the background pixels; default: on with --resolve "
+                        "trace, off with fill; DIBR never)")
 
 
 def rig_record(rig) -> dict:

@@ -6,7 +6,7 @@ import sys
 from pathlib import Path
 
 
-from ..rig import resolve_rig
+from ..rig import free_space_for, resolve_rig
 from ..metrics import count_nonfinite, psnr_per_view
 from ..output import write_json
 from ..renderer import Renderer
@@ -81,7 +81,7 @@ def run(args) -> int:
         if args.json:
             write_json(Path(args.json), {
                 "scene": str(scene.path), "display": display.name, "method": args.method, "fill": args.fill, "resolve": args.resolve,
-                "free_space": args.free_space, "panel_pass": args.panel_pass,
+                "free_space": free_space_for(args.free_space, args.resolve), "panel_pass": args.panel_pass,
                 "panel_path": r.panel_pass_for(args.method), "rig": rig_record(rig),
                 "renderer": r.renderer_string, "cpu_count": cpu_count(), "commit": git_commit(),
                 "command": sys.argv, "warnings": warnings, "frames": results})

@@ -10,7 +10,7 @@ from ..errors import HrtglError
 from ..output import (input_params, make_quilt, prepare_out_dir, quilt_grid, quilt_name, refuse_overwrite,
                       remove_stale_temps, verify_png, write_json, write_png)
 from ..renderer import Renderer
-from ..rig import resolve_rig
+from ..rig import free_space_for, resolve_rig
 from ..video import DEFAULT_FPS, fps_arg
 from .common import (add_free_space_arg, add_panel_pass_arg, add_scene_args, cpu_count, frame_range, git_commit,
                      load_inputs_and_meshes, positive_int, preflight_warnings, rig_overrides, rig_record)
@@ -51,7 +51,8 @@ def output_names(scene_name: str, frame: int, frames: int, n: int, size) -> tupl
 
 def batch_params(args, scene, display, rig) -> dict:
     """What a resumed batch must share with the batch it continues (JSON-normalized)."""
-    return input_params(scene, display, rig, method=args.method, fill=args.fill, free_space=bool(args.free_space),
+    return input_params(scene, display, rig, method=args.method, fill=args.fill,
+                        free_space=free_space_for(args.free_space, args.resolve),
                         resolve=args.resolve, save_views=bool(args.save_views), fit=bool(getattr(args, "fit", False)))
 
 
@@ -147,7 +148,7 @@ def run(args) -> int:
         "hrtgl": __version__, "commit": git_commit(), "command": sys.argv,
         "scene": str(scene.path), "display": display.name, "method": args.method, "fill": args.fill,
         "resolve": args.resolve,
-        "free_space": bool(args.free_space), "panel_pass": args.panel_pass,
+        "free_space": free_space_for(args.free_space, args.resolve), "panel_pass": args.panel_pass,
         "rig": rig_record(rig),
         "panel_size": list(display.size), "renderer": None, "cpu_count": cpu_count(),
         "params": params, "warnings": [], "frames": [],
@@ -213,7 +214,7 @@ def render_video(args, scene, display, rig, frames: range) -> int:
     record = {
         "hrtgl": __version__, "commit": git_commit(), "command": sys.argv,
         "scene": str(scene.path), "display": display.name, "method": args.method, "fill": args.fill,
-        "resolve": args.resolve, "free_space": bool(args.free_space), "panel_pass": args.panel_pass,
+        "resolve": args.resolve, "free_space": free_space_for(args.free_space, args.resolve), "panel_pass": args.panel_pass,
         "rig": rig_record(rig), "panel_size": list(display.size), "renderer": None, "cpu_count": cpu_count(),
         "params": batch_params(args, scene, display, rig), "video": None, "frames": [],
     }
