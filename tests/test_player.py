@@ -17,7 +17,7 @@ import pytest
 from PIL import Image
 
 import hrtgl
-from helpers import SCENES, x_env, xvfb
+from helpers import ROOT, SCENES, x_env, xvfb
 from hrtgl.rig import MAX_VIEWS, Rig
 from hrtgl.display import load_display
 from hrtgl.methods import REGISTRY
@@ -285,3 +285,11 @@ def test_cli_play_frames_and_record(tmp_path, headless):
     assert sorted(p.name for p in rec.iterdir()) == ["panel_0000.png", "panel_0001.png", "panel_0002.png"]
     for frame in range(3):   # the defaults, played: frames 0, 1, 2 of the turntable
         assert np.array_equal(np.asarray(Image.open(rec / f"panel_{frame:04d}.png")), headless.r.panel(frame))
+
+
+def test_docs_key_table_is_generated_from_the_code():
+    """docs/player.md's key table is KEY_TABLE's (tools/doc_keys.py writes it)."""
+    from hrtgl.player import KEYS_BEGIN, KEYS_END, key_table_markdown
+    doc = (ROOT / "docs" / "player.md").read_text()
+    block = KEYS_BEGIN + doc.split(KEYS_BEGIN, 1)[1].split(KEYS_END, 1)[0] + KEYS_END
+    assert block == key_table_markdown()
