@@ -19,6 +19,9 @@
 // and nothing as near within 2 pixels (an occluder outside its frame; not a silhouette
 // that the references place a little apart, nor a surface seen at a grazing angle). A
 // reached pixel's link is 0 already unless another reference's sample was there.
+// With RESOLVE_TRACE three more kinds of pixel are listed for tracing, not trusted: one
+// where the bracketing pair disagree on what is in front, one that only a reference
+// farther than the pair reaches, and a sample behind a stretched surface (close_stretch).
 layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 
 #include "common_keys.glsl"
