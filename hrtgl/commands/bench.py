@@ -50,7 +50,7 @@ def add_parser(sub):
                     "times, PSNR against ECVIR, GL renderer, CPU count, commit), PNG charts and tables.md. "
                     "Reruns resume: measurements already in results.json (same GL renderer, at least as many "
                     "frames) are kept; --force starts anew. Sweeps: " + ", ".join(NAMES) + ".")
-    p.add_argument("sweeps", nargs="+", metavar="SWEEP", help="table3, table4, fig10, fig12, fig13, fig14-views, "
+    p.add_argument("sweeps", nargs="+", metavar="SWEEP", help="table3, table4, fig10, scenes, fig12, fig13, fig14-views, "
                    "fig14-size, fig14-refs, fig14-triangles, all (every sweep), charts (redraw only)")
     p.add_argument("--out", metavar="DIR", help="output folder (default out/bench, or out/bench-quick with --quick)")
     p.add_argument("--quick", action="store_true", help="tiny sizes (test-small panel, a few small views): seconds")
