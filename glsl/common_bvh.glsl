@@ -50,9 +50,9 @@ float box_entry(vec3 lo, vec3 hi, vec3 o, vec3 inv, float t_near, float t_far) {
     return tn <= tf ? tn : MISS;
 }
 
-// Moller-Trumbore, both sides; the barycentric bounds get a relative slack so that rays
-// through a shared edge cannot fall between its two triangles.
-void hit_triangle(int slot, vec3 o, vec3 d, bool mirrored, int group, inout Hit hit) {
+// Moller-Trumbore: where the ray o + t d meets the plane of triangle slot: the barycentric
+// weights u, v of vertices 1 and 2, t, and det (0: the ray is parallel to the plane).
+vec4 triangle_plane_hit(int slot, vec3 o, vec3 d) {
     vec3 v0 = triangle(3 * slot).xyz;
     vec3 e1 = triangle(3 * slot + 1).xyz;
     vec3 e2 = triangle(3 * slot + 2).xyz;
@@ -60,10 +60,15 @@ void hit_triangle(int slot, vec3 o, vec3 d, bool mirrored, int group, inout Hit 
     float det = dot(e1, pv);
     float inv_det = 1.0 / det;
     vec3 tv = o - v0;
-    float u = dot(tv, pv) * inv_det;
     vec3 qv = cross(tv, e1);
-    float v = dot(d, qv) * inv_det;
-    float t = dot(e2, qv) * inv_det;
+    return vec4(dot(tv, pv) * inv_det, dot(d, qv) * inv_det, dot(e2, qv) * inv_det, det);
+}
+
+// Both sides; the barycentric bounds get a relative slack so that rays through a shared
+// edge cannot fall between its two triangles.
+void hit_triangle(int slot, vec3 o, vec3 d, bool mirrored, int group, inout Hit hit) {
+    vec4 p = triangle_plane_hit(slot, o, d);
+    float u = p.x, v = p.y, t = p.z, det = p.w;
     if (det != 0.0 && u >= -BARY_SLACK && v >= -BARY_SLACK && u + v <= 1.0 + BARY_SLACK
             && t >= near_plane && t < hit.t) {
         hit.t = t;

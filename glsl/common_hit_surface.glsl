@@ -17,16 +17,10 @@ uniform sampler2D hit_textures[HIT_TEXTURES];
 int hit_material(Hit hit) { return slot_material[hit.tri]; }
 
 // The barycentric weights (of vertices 1 and 2) where the ray o + t d (group space) meets
-// the plane of triangle slot; (0, 0) for a ray parallel to it.
+// the plane of triangle slot (common_bvh.glsl); (0, 0) for a ray parallel to it.
 vec2 plane_barycentrics(int slot, vec3 o, vec3 d) {
-    vec3 v0 = triangle(3 * slot).xyz;
-    vec3 e1 = triangle(3 * slot + 1).xyz;
-    vec3 e2 = triangle(3 * slot + 2).xyz;
-    vec3 pv = cross(d, e2);
-    float det = dot(e1, pv);
-    if (det == 0.0) return vec2(0.0);
-    vec3 tv = o - v0;
-    return vec2(dot(tv, pv), dot(d, cross(tv, e1))) / det;
+    vec4 p = triangle_plane_hit(slot, o, d);
+    return p.w == 0.0 ? vec2(0.0) : p.xy;
 }
 
 // The diffuse texture colour of a hit of the ray o + t d (world space); d_dx, d_dy: the

@@ -36,3 +36,15 @@ uint ranked_depth(uint key) { return (key >> X_BITS) & DEPTH_MAX; }
 uint key_x(uint key) { return key & X_MASK; }
 int key_ref(uint key) { return int((key >> X_BITS) & REF_MASK); }
 uint key_depth(uint key) { return key >> (REF_BITS + X_BITS); }
+
+#ifdef SAME_SURFACE_BINS
+// Is sample k nearer than sample of, by more than one surface's depth (SAME_SURFACE)?
+bool in_front(uint k, uint of) {
+    return k != EMPTY_KEY && int(key_depth(k)) + SAME_SURFACE_BINS < int(key_depth(of));
+}
+
+// ... farther than it, by more than that?
+bool behind(uint k, uint of) {
+    return k != EMPTY_KEY && int(key_depth(k)) > int(key_depth(of)) + SAME_SURFACE_BINS;
+}
+#endif

@@ -37,10 +37,6 @@ float ref_z(ivec3 at, out bool drawn) {
     return depth_texel_z(texelFetch(ref_depth, at, 0).r, near_plane, far_plane, drawn);
 }
 
-bool in_front(uint k, uint of) {
-    return k != EMPTY_KEY && int(key_depth(k)) + SAME_SURFACE_BINS < int(key_depth(of));
-}
-
 // The nearest sample within SANDWICH_REACH pixels on side step (+-1) that is in front of
 // key, EMPTY_KEY where none is (listed holes are passed over).
 uint front_within(ivec3 g, int step, uint key) {

@@ -36,10 +36,6 @@ bool as_near(uint key, uint dbin) {
     return key != EMPTY_KEY && int(key_depth(key)) <= int(dbin) + SAME_SURFACE_BINS;
 }
 
-bool in_front(uint key, uint of) {
-    return key != EMPTY_KEY && int(key_depth(key)) + SAME_SURFACE_BINS < int(key_depth(of));
-}
-
 // A crack: where a surface is stretched between the nearest reference and the target,
 // some pixels get no sample of it, or only one from behind it (the background next to
 // its silhouette shifts farther, into the stretched surface). Such a pixel has one
@@ -77,10 +73,6 @@ uint make_link(int offset, float t) {
 // there that is behind it is wrong. Such pixels are traced (RESOLVE_TRACE) or take the
 // surface interpolated between the two (Eq. 5), like a hole. (is_crack does the same
 // for gaps of up to 2 pixels, on the nearest reference's samples as they land.)
-bool behind(uint k, uint of) {
-    return k != EMPTY_KEY && int(key_depth(k)) > int(key_depth(of)) + SAME_SURFACE_BINS;
-}
-
 bool one_stretch(uint a, uint b) {
     return key_depth(a) != DEPTH_MAX && key_depth(b) != DEPTH_MAX && key_ref(a) == key_ref(b)
         && abs(int(key_x(a)) - int(key_x(b))) == 1
@@ -189,14 +181,15 @@ void main() {
         } else if (is_crack(here, before2, before1, after1, after2)) {
             key = EMPTY_KEY;
         } else if (other != EMPTY_KEY && !as_near(here, key_depth(other))) {
-            uint d = key_depth(other);
-            bool seen = as_near(before2, d) || as_near(before1, d) || as_near(after1, d) || as_near(after2, d);
-            key = seen ? here : other;
 #if RESOLVE_MODE == RESOLVE_TRACE
             // the bracketing pair disagree on what is in front here: neither can be trusted
             // (the nearer one may see through a gap what the other sees hidden, or the other's
             // silhouette may lie a little apart): traced
             key = EMPTY_KEY;
+#else
+            uint d = key_depth(other);
+            bool seen = as_near(before2, d) || as_near(before1, d) || as_near(after1, d) || as_near(after2, d);
+            key = seen ? here : other;
 #endif
         }
 #if RESOLVE_MODE == RESOLVE_TRACE

@@ -211,3 +211,13 @@ def cli_in_child(argv) -> dict:
     finally:
         sys.stderr = old
     return {"rc": rc, "err": err.getvalue()}
+
+
+def run_main(argv, capsys) -> tuple[int, str]:
+    """hrtgl's CLI in this process: (exit status, what it printed on stderr)."""
+    from hrtgl.cli import main
+    try:
+        rc = main([str(a) for a in argv])
+    except SystemExit as exc:   # argparse usage errors
+        rc = exc.code
+    return rc, capsys.readouterr().err

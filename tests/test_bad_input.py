@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from helpers import MINIMAL_SCENE, ROOT, SCENES, cli_in_child, unprivileged
+from helpers import MINIMAL_SCENE, ROOT, SCENES, cli_in_child, run_main, unprivileged
 from hrtgl import meshes
 from hrtgl.cli import main
 from hrtgl.errors import HrtglError
@@ -331,14 +331,6 @@ def _existing_out(tmp: Path) -> Path:
     out.mkdir()
     (out / "render.json").write_text("{}")
     return out
-
-
-def run_main(argv, capsys) -> tuple[int, str]:
-    try:
-        rc = main([str(a) for a in argv])
-    except SystemExit as exc:  # argparse usage errors
-        rc = exc.code
-    return rc, capsys.readouterr().err
 
 
 def test_enough_distinct_cases():

@@ -9,8 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from helpers import ROOT, SCENES, interleave_reference
-from hrtgl.cli import main
+from helpers import ROOT, SCENES, interleave_reference, run_main
 from hrtgl.errors import HrtglError
 from hrtgl.metrics import psnr
 from hrtgl.output import make_quilt
@@ -38,14 +37,6 @@ def decode(path) -> list[np.ndarray]:
 
 def leftovers(folder) -> list[str]:
     return sorted(p.name for p in folder.iterdir() if p.name.endswith(".tmp"))
-
-
-def run_main(argv, capsys) -> tuple[int, str]:
-    try:
-        rc = main([str(a) for a in argv])
-    except SystemExit as exc:   # argparse usage errors
-        rc = exc.code
-    return rc, capsys.readouterr().err
 
 
 def run_cli(*args, cwd, env=None):
@@ -201,15 +192,20 @@ def test_interleave_quilt_video(tmp_path, small_display):
     assert bad.returncode == 2 and "a quilt video interleaves into a panel video" in bad.stderr
 
 
+def random_quilt_video(path, frames: int, views: int, seed: int) -> list:
+    """A 4x2 quilt video of random 32x24 views; returns each decoded frame's views."""
+    rng = np.random.default_rng(seed)
+    with VideoWriter(path, "quilt") as video:
+        for _ in range(frames):
+            video.write(make_quilt(rng.integers(0, 256, (views, 24, 32, 3), dtype=np.uint8), 4, 2))
+    return [quilt_tiles(image, 4, 2, views) for image in decode(path)]
+
+
 def test_quilt_video_playback(ctx, tmp_path, small_display):
     """The player's quilt source reads a video in order and starts over when it loops."""
     from hrtgl.gl import release_framebuffer
-    rng = np.random.default_rng(7)
     path = tmp_path / "loop_qs4x2a1.3333_v7.mkv"
-    with VideoWriter(path, "quilt") as video:
-        for _ in range(3):
-            video.write(make_quilt(rng.integers(0, 256, (7, 24, 32, 3), dtype=np.uint8), 4, 2))
-    views = [quilt_tiles(image, 4, 2, 7) for image in decode(path)]
+    views = random_quilt_video(path, 3, 7, seed=7)
     rb = ctx.renderbuffer(small_display.size, 4)
     fbo = ctx.framebuffer([rb])
     play = QuiltPlayback(ctx, small_display, quilt_sequence(path))
@@ -228,12 +224,8 @@ def test_play_quilt_video_in_a_window(tmp_path, small_display):
     """hrtgl play --quilts VIDEO under Xvfb shows the video's quilts interleaved, looping."""
     from PIL import Image
     from helpers import x_env, xvfb
-    rng = np.random.default_rng(8)
     path = tmp_path / "clip_qs4x2a1.3333.mp4"
-    with VideoWriter(path, "quilt") as video:
-        for _ in range(2):
-            video.write(make_quilt(rng.integers(0, 256, (8, 24, 32, 3), dtype=np.uint8), 4, 2))
-    views = [quilt_tiles(image, 4, 2, 8) for image in decode(path)]
+    views = random_quilt_video(path, 2, 8, seed=8)
     with xvfb(640, 480) as display:
         res = run_cli("play", "--quilts", path, "--display", "test-small", "--windowed", "--frames", "3",
                       "--record", tmp_path / "rec", cwd=tmp_path, env=x_env(display))

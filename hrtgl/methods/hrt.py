@@ -63,7 +63,7 @@ class HRT(Method):
         bvh = r.method_impl("brt").scene_bvh()   # the scene's BVHs, built once, shared with BRT
         dense = self.dense("trace")
         return r.stage("resolve", (r.rig.refs, r.rig.ref_views, r.rig.view_size, r.layout, dense.trace_list.capacity),
-                       lambda: TraceResolve(r.ctx, r.programs, bvh, r.geometry, r.layout, r.cams,
+                       lambda: TraceResolve(r.ctx, r.programs, bvh, r.layout, r.cams,
                                             dense.trace_list))
 
     def shading(self) -> DeferredShading:

@@ -27,6 +27,12 @@ class SceneGeometry:
         self.ctx = ctx
         self.scene = scene
         self.meshes = meshes if meshes is not None else [build_mesh(o) for o in scene.objects]
+        # each mesh's bounding box corners in its own space (8, 3), for the depth bounds
+        self._corners = []
+        for mesh in self.meshes:
+            lo, hi = mesh.positions.min(0).astype(np.float64), mesh.positions.max(0).astype(np.float64)
+            self._corners.append(np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                                           for z in (lo[2], hi[2])]))
         self._buffers = []
         for mesh in self.meshes:
             interleaved = np.hstack([mesh.positions, mesh.normals]).astype(np.float32)
@@ -86,10 +92,8 @@ class SceneGeometry:
         their frame-0 bounding box, so the bound holds at every frame."""
         best = np.inf
         tt = self.scene.turntable
-        for obj, mesh in zip(self.scene.objects, self.meshes):
+        for obj, corners in zip(self.scene.objects, self._corners):
             m = obj.model_matrix()
-            lo, hi = mesh.positions.min(0).astype(np.float64), mesh.positions.max(0).astype(np.float64)
-            corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
             pts = corners @ m[:3, :3].T + m[:3, 3]
             if tt is not None and obj.animated:
                 c = np.asarray(tt.center, dtype=np.float64)
@@ -103,10 +107,8 @@ class SceneGeometry:
         """An upper bound of any object's view depth at a frame (the corners of each
         object's bounding box through its matrix; the views share one forward axis)."""
         best = 0.0
-        for obj, mesh in zip(self.scene.objects, self.meshes):
+        for obj, corners in zip(self.scene.objects, self._corners):
             m = self.scene.object_matrix(obj, frame)
-            lo, hi = mesh.positions.min(0).astype(np.float64), mesh.positions.max(0).astype(np.float64)
-            corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
             pts = corners @ m[:3, :3].T + m[:3, 3]
             best = max(best, float(((pts - cams.position) @ cams.forward).max()))
         return best

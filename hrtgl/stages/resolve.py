@@ -75,7 +75,7 @@ class TraceList:
 class TraceResolve:
     """The trace pass: the listed pixels' rays -> G-buffer samples (resolve.comp)."""
 
-    def __init__(self, ctx, programs, bvh, geometry, layout, cams, trace_list: TraceList):
+    def __init__(self, ctx, programs, bvh, layout, cams, trace_list: TraceList):
         """``trace_list``: the dense stage's, for its capacity (list_edges() and run() take the
         list from the dense stage they are given)."""
         self.ctx = ctx
