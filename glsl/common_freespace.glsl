@@ -2,7 +2,8 @@
 // A background sample ("nothing drawn", moved as if infinitely far) only says that its
 // reference's ray met nothing. The target pixel's own ray may still meet a surface that
 // no reference saw (a disocclusion): the floor seen through a ring, say. The background
-// is accepted only where some reference sees past every point of the target's ray.
+// is accepted only where the nearest reference sees past every point of the target's
+// ray; elsewhere the pixel is traced (--resolve trace) or filled.
 //
 // A point at view depth z on the ray of target pixel centre X projects into reference r
 // at u(z) = X - D + D * d_h / z (target-pixel units, D = (x_target - x_ref) * W / w_zpp),
@@ -29,32 +30,11 @@ float ref_z(int r, int col, int y) {
 
 float ray_d(int r, int v) { return (view_offset(v) - view_offset(ref_view[r])) * px_per_unit; }
 
-// Does reference r see every point of the target ray with t in [t0, t1] (0 <= t0 <= t1)?
-bool interval_free(int r, int v, int x, int y, float t0, float t1) {
-    float D = ray_d(r, v);
-    float g = float(ref_guard);
-    float u_inf = float(x) + 0.5 - D;
-    if (abs(D) < 1e-6) {                       // the reference's own ray
-        int c = int(floor(u_inf + g));
-        return c >= 0 && c < ref_size.x && ref_z(r, c, y) >= FREE_INF;
-    }
-    int ca = int(floor(u_inf + D * t0 + g));
-    int cb = int(floor(u_inf + D * t1 + g));
-    if (min(ca, cb) < 0 || max(ca, cb) >= ref_size.x) return false;   // leaves its frame
-    int step = cb >= ca ? 1 : -1;
-    for (int c = ca; ; c += step) {
-        // the nearest point of the interval in column c: its largest t there
-        float edge = (D > 0.0 ? float(c + 1) : float(c)) - g;
-        float t = min((edge - u_inf) / D, t1);
-        if (ref_z(r, c, y) < zero_parallax / t) return false;   // hidden there
-        if (c == cb) return true;
-    }
-    return false;
-}
-
-// Is every point of the target pixel's ray seen free by some reference? The nearest
-// reference walks the ray column by column (skipping blocks that lie wholly behind it);
-// where it cannot see a stretch of the ray, the others are asked about that stretch.
+// Does the nearest reference see every point of the target pixel's ray free? It walks
+// the ray column by column, skipping blocks that lie wholly behind it. The other
+// references are not asked where it cannot see: asking them column by column cost more
+// than tracing the pixel (deep, 512x384: 6.2 s against 1.2 s for the test and 1.1 s
+// more tracing), and the trace is exact.
 bool background_seen(int v, int x, int y) {
     int r0 = int(ref_of_rank[v * N_REFS]);
     float D = ray_d(r0, v);
@@ -98,13 +78,7 @@ bool background_seen(int v, int x, int y) {
             }
             free_here = tb <= 0.0 || ref_z(r0, c, y) >= zero_parallax / tb;
         }
-        if (!free_here) {
-            bool other = false;
-            for (int rank = 1; rank < N_REFS && !other; ++rank) {
-                other = interval_free(int(ref_of_rank[v * N_REFS + rank]), v, x, y, ta, max(ta, tb));
-            }
-            if (!other) return false;
-        }
+        if (!free_here) return false;
         if (c == c1) return true;
         c += step;
     }

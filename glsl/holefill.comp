@@ -178,6 +178,11 @@ void main() {
         if (here == EMPTY_KEY) {
             // another reference's sample from behind the surface would show as a speck
             key = (other != EMPTY_KEY && is_crack(other, before2, before1, after1, after2)) ? EMPTY_KEY : other;
+#if RESOLVE_MODE == RESOLVE_TRACE
+            // the nearer one saw background here, but could not prove the ray free: the other's
+            // surface may be a silhouette of its own a little apart (rounding), or real; traced
+            if (key != EMPTY_KEY && imageLoad(dense_keys, ivec3(x, y, v)).r == UNPROVEN_KEY) key = EMPTY_KEY;
+#endif
         } else if (is_crack(here, before2, before1, after1, after2)) {
             key = EMPTY_KEY;
         } else if (other != EMPTY_KEY && !as_near(here, key_depth(other))) {

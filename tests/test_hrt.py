@@ -51,7 +51,7 @@ def test_too_many_bits_is_an_error():
 
 def background_seen_model(z, cams, rig):
     """numpy twin of glsl/common_freespace.glsl background_seen (float32 like the GPU):
-    does some reference see every point of target pixel (x, y)'s ray free?"""
+    does the nearest reference see every point of target pixel (x, y)'s ray free?"""
     from hrtgl.stages.common import BOUNDS_BLOCK, FREE_INF
     f = np.float32
     m, h, rw = z.shape
@@ -68,23 +68,6 @@ def background_seen_model(z, cams, rig):
 
     def ray_d(r, v):
         return (off(v) - off(rig.ref_views[r])) * ppu
-
-    def interval_free(r, v, x, y, t0, t1):
-        D = ray_d(r, v)
-        u_inf = f(x) + f(0.5) - D
-        if abs(D) < 1e-6:
-            c = int(np.floor(u_inf + g))
-            return 0 <= c < rw and rz[r, y, c] >= inf
-        ca, cb = int(np.floor(u_inf + D * t0 + g)), int(np.floor(u_inf + D * t1 + g))
-        if min(ca, cb) < 0 or max(ca, cb) >= rw:
-            return False
-        step = 1 if cb >= ca else -1
-        for c in range(ca, cb + step, step):
-            edge = f(c + 1 if D > 0 else c) - g
-            t = min((edge - u_inf) / D, t1)
-            if rz[r, y, c] < dh / t:
-                return False
-        return True
 
     def seen(v, x, y):
         r0 = int(order[v, 0])
@@ -116,8 +99,7 @@ def background_seen_model(z, cams, rig):
                     c = last + step
                     continue
                 free_here = tb <= 0 or rz[r0, y, c] >= dh / tb
-            if not free_here and not any(interval_free(int(order[v, k]), v, x, y, ta, max(ta, tb))
-                                         for k in range(1, m)):
+            if not free_here:
                 return False
             if c == c1:
                 return True
