@@ -33,10 +33,14 @@ def load_display(name_or_path) -> Display:
                              "or a .toml path, or a Looking Glass visual.json)")
     if path.suffix.lower() == ".json":
         return load_visual_json(path)   # a Looking Glass calibration
-    return _parse(Table(load_toml(path, "display profile"), path), path)
+    return display_from_dict(load_toml(path, "display profile"), path)
 
 
-def _parse(top: Table, path: Path) -> Display:
+def display_from_dict(data: dict, path) -> Display:
+    """Validate a display profile's tables (as a TOML profile parses to) into a Display, as
+    load_display does; ``path`` names the profile in errors and gives the default name."""
+    path = Path(path)
+    top = Table(data, path)
     name = top.string("name", default=path.stem)
     top.string("description", default="")
     panel = top.table("panel", required=True)

@@ -308,7 +308,15 @@ def _object(t: Table, index: int, base: Path) -> SceneObject:
 def load_scene(path) -> Scene:
     """Load and validate a scene TOML file. Raises HrtglError naming file and key."""
     path = Path(path)
-    top = Table(load_toml(path, "scene"), path)
+    return scene_from_dict(load_toml(path, "scene"), path)
+
+
+def scene_from_dict(data: dict, path) -> Scene:
+    """Validate a scene's tables (as a TOML file parses to) into a Scene, as load_scene does;
+    ``path`` names the scene in errors, gives the default name, and is the folder mesh
+    paths are relative to."""
+    path = Path(path)
+    top = Table(data, path)
     name = top.string("name", default=path.stem)
     cam = _camera(top.table("camera", required=True))
     rig = _rig(top.table("rig"), cam)

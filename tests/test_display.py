@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from helpers import eq11_reference, profile, render_map
-from hrtgl.display import load_display, _parse
+from hrtgl.display import load_display
 from hrtgl.errors import HrtglError
 from hrtgl.tomlread import Table
 
