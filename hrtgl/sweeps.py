@@ -14,7 +14,7 @@ and docs/flicker.json.
 from __future__ import annotations
 
 import math
-import tempfile
+import tomllib
 from dataclasses import replace
 from pathlib import Path
 
@@ -25,7 +25,7 @@ from .methods import REGISTRY
 from .metrics import count_nonfinite, psnr, psnr_per_view
 from .renderer import Renderer
 from .rig import FILLS, MAX_VIEWS
-from .scene import Turntable, load_scene
+from .scene import Turntable, scene_from_dict
 
 SWEEP_ANGLES = (0.0, 5.0, 10.0, 20.0, 30.0, 45.0, 60.0, 90.0, 120.0, 150.0, 170.0)
 SWEEP_VIEWS = (1, 2, 3, 7, 8, 200, MAX_VIEWS)     # up to the texture-array layer limit
@@ -131,11 +131,9 @@ diffuse = [0.5, 0.55, 0.5]
 
 
 def scene_from_text(text: str, name: str):
-    """Load a generated scene through the validating loader (from a temporary file)."""
-    with tempfile.TemporaryDirectory(prefix="hrtgl-sweep-") as tmp:
-        path = Path(tmp) / f"{name}.toml"
-        path.write_text(text)
-        return load_scene(path)
+    """A generated scene, parsed in memory and validated by the scene loader (errors name
+    ``<name>.toml``)."""
+    return scene_from_dict(tomllib.loads(text), Path(f"{name}.toml"))
 
 
 def shiny_scene(shininess: float):
