@@ -1,5 +1,6 @@
 """Where a result came from: the commit of the hrtgl it ran and the machine's CPU count
-(render.json, compare --json, batch.json and the bench record them)."""
+(render.json, compare --json, batch.json and the bench record them), and for the bench
+whether the sources had uncommitted changes."""
 from __future__ import annotations
 
 import os
@@ -29,3 +30,20 @@ def git_commit() -> str | None:
     except (OSError, subprocess.TimeoutExpired):
         return None
     return out.stdout.strip() or None
+
+
+def source_state() -> dict:
+    """The commit this runs from and whether hrtgl/ or glsl/ have uncommitted changes."""
+    commit = git_commit()
+    dirty = None
+    if commit is None and os.environ.get("HRTGL_BENCH_COMMIT"):
+        # a run from an exported tree (git archive) of that commit: clean by construction
+        return {"commit": os.environ["HRTGL_BENCH_COMMIT"], "dirty": False}
+    if commit:
+        try:
+            out = subprocess.run(["git", "-C", str(PACKAGE.parent), "status", "--porcelain", "--", "hrtgl", "glsl"],
+                                 capture_output=True, text=True, timeout=10)
+            dirty = bool(out.stdout.strip())
+        except (OSError, subprocess.TimeoutExpired):
+            dirty = None
+    return {"commit": commit, "dirty": dirty}

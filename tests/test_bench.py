@@ -4,7 +4,6 @@ import json
 import os
 import subprocess
 import sys
-import tomllib
 
 import numpy as np
 import pytest
@@ -134,17 +133,24 @@ def test_pareto():
     assert bench.pareto(pts) == [4, 0, 1, 5]
 
 
-def test_dump_toml_round_trip_and_variants():
-    for stem in ("city", "spheres", "knot", "deep", "bumpy"):
-        data = tomllib.loads((SCENES / f"{stem}.toml").read_text())
-        assert tomllib.loads(bench.dump_toml(data)) == data
-    city = bench.variant_toml(bench.city_variant(8), SCENES)
+def test_variants_built_in_memory():
+    city = bench.variant_data(bench.city_variant(8), SCENES)
     p = next(o["params"] for o in city["objects"] if o.get("primitive") == "city")
     assert p["blocks"] == 8 and p["blocks"] * p["block_size"] == pytest.approx(42.0)
-    sph = bench.variant_toml(bench.sphere_variant(128), SCENES)
+    sph = bench.variant_data(bench.sphere_variant(128), SCENES)
     spheres = [o for o in sph["objects"] if o.get("primitive") == "icosphere"]
     assert len(spheres) == 1 and spheres[0]["material"]["shininess"] == 128.0
     assert all("shininess" not in o["material"] for o in sph["objects"] if o.get("primitive") != "icosphere")
+    # loaded through the scene loader's validation, from memory: no file is written
+    v = bench.Variants(SCENES)
+    try:
+        scene = v.scene(bench.city_variant(2))
+        assert scene.name == "city-b2" and scene.path == SCENES / "city.toml"
+        assert dict(next(o.params for o in scene.objects if o.primitive == "city"))["blocks"] == 2
+    finally:
+        v.close()
+    with pytest.raises(HrtglError, match=r"city\.toml: \[objects\[\d\]\.params\] blocks = 500: must be .* <= 400"):
+        bench.Variants(SCENES).scene(bench.city_variant(500))
 
 
 def test_display_variant_reaches_every_view():
@@ -161,8 +167,8 @@ def test_display_variant_reaches_every_view():
 
 def test_plan_names_and_errors():
     s = bench.Settings.full(scene_dir=SCENES)
-    assert len(bench.plan("fig14-triangles", s)) == len(s.blocks)
-    assert {j.scene.id for j in bench.plan("table3", s)} == {p.stem for p in SCENES.glob("*.toml")}
+    assert len(bench.sweep_jobs("fig14-triangles", s)) == len(s.blocks)
+    assert {j.scene.id for j in bench.sweep_jobs("table3", s)} == {p.stem for p in SCENES.glob("*.toml")}
     assert bench.expand(["table3", "all"])[0] == "table3" and len(bench.expand(["all"])) == len(bench.SWEEPS)
     with pytest.raises(HrtglError, match="sweep 'nope'"):
         bench.expand(["nope"])

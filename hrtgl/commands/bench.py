@@ -1,4 +1,4 @@
-"""``hrtgl bench``: the seed's tables and figures as named sweeps (hrtgl/bench.py):
+"""``hrtgl bench``: the seed's tables and figures as named sweeps (hrtgl/bench/):
 raw results as JSON, PNG charts and markdown tables, resumable."""
 from __future__ import annotations
 
