@@ -9,7 +9,7 @@ from pathlib import Path
 from ..errors import HrtglError
 from ..output import atomic_write_bytes
 from .plan import TABLE4_STAGES
-from .results import machine_line, pareto, summarize, sweep_records
+from .results import by_scene, machine_line, pareto, summarize, sweep_records
 
 CHARTS = [("speed-accuracy", "per scene: frame time vs PSNR of the new views, Pareto front"),
           ("table3", "Table 3: frame time per scene"),
@@ -87,14 +87,14 @@ def speed_accuracy_panel(ax, recs: list[dict], title: str) -> None:
 def speed_accuracy_chart(plt, data, summary):
     """Speed vs accuracy, one panel per scene: the "scenes" sweep (else Table 3 and Fig. 10)."""
     per_scene = sweep_records(data, "scenes") or (sweep_records(data, "table3") + sweep_records(data, "fig10"))
-    scenes = list(dict.fromkeys(r["scene"] for r in per_scene))
+    scenes = by_scene(per_scene)
     if not scenes:
         return None
     cols = min(3, len(scenes))
     rows_n = math.ceil(len(scenes) / cols)
     fig, axes = plt.subplots(rows_n, cols, figsize=(4.6 * cols, 3.6 * rows_n + 0.6), squeeze=False)
-    for ax, scene in zip(axes.flat, scenes):
-        speed_accuracy_panel(ax, [r for r in per_scene if r["scene"] == scene], scene)
+    for ax, (scene, recs) in zip(axes.flat, scenes.items()):
+        speed_accuracy_panel(ax, recs, scene)
     for ax in list(axes.flat)[len(scenes):]:
         ax.set_visible(False)
     fig.suptitle("Speed vs accuracy per scene: frame time against PSNR of the new views; black: the "

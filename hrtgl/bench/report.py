@@ -30,6 +30,15 @@ def _warping(rows) -> list[str]:
     return [m for m in ("hrt", "dibr", "brt") if any(r.get(m) is not None for r in rows)]
 
 
+def _psnr_rows(rows, first: str, align: str, cell) -> list[str]:
+    """A PSNR table: ``first`` column (``cell(row)``), one per warping method, HRT − DIBR."""
+    methods = _warping(rows)
+    return (["| " + first + " | " + " | ".join(m.upper() for m in methods) + " | HRT − DIBR |",
+             align + "---:|" * (len(methods) + 1)]
+            + [f"| {cell(r)} | " + " | ".join(_db(r.get(m)) for m in methods) + f" | {_db(r.get('hrt_minus_dibr'))} |"
+               for r in rows])
+
+
 def tables_markdown(data: dict, summary: dict, chart_dir: str = ".") -> str:
     """Markdown of every summarized sweep (the README's generated block)."""
     L = [f"Measured on **{machine_line(data)}** (median of the timed frames after one "
@@ -63,20 +72,11 @@ def tables_markdown(data: dict, summary: dict, chart_dir: str = ".") -> str:
                      + ("—" if ratio is None else f"{ratio:.0f}x") + " |")
     if "fig10" in summary:
         L += ["", "**Fig. 10, PSNR against ECVIR (dB)**, mean over the new (non-reference) views, same rig "
-              "as Table 3:", "",
-              "| scene | " + " | ".join(m.upper() for m in _warping(summary["fig10"])) + " | HRT − DIBR |",
-              "|---|" + "---:|" * (len(_warping(summary["fig10"])) + 1)]
-        for r in summary["fig10"]:
-            L.append(f"| {r['scene']} | " + " | ".join(_db(r.get(m)) for m in _warping(summary["fig10"]))
-                     + f" | {_db(r.get('hrt_minus_dibr'))} |")
+              "as Table 3:", ""] + _psnr_rows(summary["fig10"], "scene", "|---|", lambda r: r["scene"])
     if "fig13" in summary:
         L += ["", "**Fig. 13, PSNR against ECVIR vs shininess (dB)** (new views), one sphere "
-              "(`spheres.toml`'s material, radius 1.6) over a diffuse floor:", "",
-              "| shininess | " + " | ".join(m.upper() for m in _warping(summary["fig13"])) + " | HRT − DIBR |",
-              "|---:|" + "---:|" * (len(_warping(summary["fig13"])) + 1)]
-        for r in summary["fig13"]:
-            L.append(f"| {r['shininess']:g} | " + " | ".join(_db(r.get(m)) for m in _warping(summary["fig13"]))
-                     + f" | {_db(r.get('hrt_minus_dibr'))} |")
+              "(`spheres.toml`'s material, radius 1.6) over a diffuse floor:", ""] + \
+             _psnr_rows(summary["fig13"], "shininess", "|---:|", lambda r: f"{r['shininess']:g}")
     if "fig12" in summary:
         L += ["", "**Fig. 12, HRT PSNR (new views) and frame time vs reference count**:", "",
               "| refs | PSNR (dB) | frame (ms) |", "|---:|---:|---:|"]

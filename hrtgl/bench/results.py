@@ -57,6 +57,14 @@ def sweep_records(data: dict, name: str) -> list[dict]:
     return [data["records"][k] for k in sw["keys"] if k in data["records"]]
 
 
+def by_scene(recs: list[dict]) -> dict[str, list[dict]]:
+    """The records of each scene, scenes in their first record's order."""
+    out: dict[str, list[dict]] = {}
+    for r in recs:
+        out.setdefault(r["scene"], []).append(r)
+    return out
+
+
 def crossover(points: list[tuple[int, float, float]]):
     """Triangle count where HRT becomes faster than ECVIR, from (triangles, hrt_ms, ecvir_ms)
     sorted by triangles: log-log interpolation of the ECVIR/HRT ratio through 1.
@@ -93,15 +101,14 @@ def summarize(data: dict) -> dict:
     recs = sweep_records(data, "table3")
     if recs:
         rows = []
-        for scene in dict.fromkeys(r["scene"] for r in recs):
+        for scene, of_scene in by_scene(recs).items():
             row = {"scene": scene}
-            for r in recs:
-                if r["scene"] == scene:
-                    row["triangles"] = r["triangles"]
-                    row[f"{r['method']}_ms"] = r["frame_ms"]
-                    if "psnr_mean" in r:
-                        row[f"{r['method']}_psnr"] = r["psnr_mean"]
-                    row.setdefault("runs", set()).add(r["run"])
+            for r in of_scene:
+                row["triangles"] = r["triangles"]
+                row[f"{r['method']}_ms"] = r["frame_ms"]
+                if "psnr_mean" in r:
+                    row[f"{r['method']}_psnr"] = r["psnr_mean"]
+                row.setdefault("runs", set()).add(r["run"])
             if row.get("hrt_ms") and row.get("ecvir_ms"):
                 row["speedup_hrt_over_ecvir"] = row["ecvir_ms"] / row["hrt_ms"]
             row["same_run"] = len(row.pop("runs")) == 1
@@ -115,11 +122,8 @@ def summarize(data: dict) -> dict:
     recs = sweep_records(data, "fig10")
     if recs:
         rows = []
-        for scene in dict.fromkeys(r["scene"] for r in recs):
-            row = {"scene": scene}
-            for r in recs:
-                if r["scene"] == scene and "psnr_mean" in r:
-                    row[r["method"]] = r["psnr_mean"]
+        for scene, of_scene in by_scene(recs).items():
+            row = {"scene": scene, **{r["method"]: r["psnr_mean"] for r in of_scene if "psnr_mean" in r}}
             if "hrt" in row and "dibr" in row:
                 row["hrt_minus_dibr"] = row["hrt"] - row["dibr"]
             rows.append(row)
