@@ -29,15 +29,14 @@ and report (tables.md, the README block).
 """
 from __future__ import annotations
 
-from .charts import CHARTS, draw_charts, pyplot, scene_front
+# what the command (hrtgl/commands/bench.py) and the tests use
+from .charts import CHARTS, pyplot, scene_front
 from .measure import Bench
-from .plan import DENSE_STAGES, NAMES, SWEEPS, TABLE4_STAGES, Job, Settings, expand, sweep_jobs
+from .plan import DENSE_STAGES, NAMES, SWEEPS, Settings, expand, sweep_jobs
 from .report import README_BEGIN, README_END, TABLES, tables_markdown, update_readme, write_outputs
-from .results import FORMAT, RESULTS, Results, crossover, pareto, summarize
-from .variants import SceneSpec, Variants, city_variant, sphere_variant, variant_data
+from .results import FORMAT, RESULTS, crossover, pareto
+from .variants import Variants, city_variant, sphere_variant, variant_data
 
-__all__ = ["CHARTS", "DENSE_STAGES", "FORMAT", "NAMES", "README_BEGIN", "README_END", "RESULTS", "SWEEPS",
-           "TABLE4_STAGES", "TABLES", "Bench", "Job", "Results", "SceneSpec", "Settings", "Variants",
-           "city_variant", "crossover", "draw_charts", "expand", "pareto", "pyplot", "scene_front",
-           "sphere_variant", "summarize", "sweep_jobs", "tables_markdown", "update_readme", "variant_data",
-           "write_outputs"]
+__all__ = ["CHARTS", "DENSE_STAGES", "FORMAT", "NAMES", "README_BEGIN", "README_END", "RESULTS", "SWEEPS", "TABLES",
+           "Bench", "Settings", "Variants", "city_variant", "crossover", "expand", "pareto", "pyplot", "scene_front",
+           "sphere_variant", "sweep_jobs", "tables_markdown", "update_readme", "variant_data", "write_outputs"]
