@@ -214,13 +214,16 @@ def quilt_files(folder) -> list[Path]:
 
 class QuiltSequence:
     """The quilts of a folder, in name order, decoded on demand. Frame i is quilt i mod len;
-    every quilt must have the first one's grid, view count and tile size."""
+    every quilt must have the first one's grid, view count and tile size. ``name``: the first
+    quilt's name before ``_qs`` (else the folder's). The player plays it through
+    :class:`hrtgl.player.QuiltSource`."""
 
     def __init__(self, folder, views: int | None = None):
         self.folder = Path(folder)
         self.files = quilt_files(folder)
         self.views_override = views
         self.first, self.info = load_quilt(self.files[0], views)
+        self.name = self.info.stem or self.folder.name
 
     def __len__(self) -> int:
         return len(self.files)
@@ -243,12 +246,6 @@ class QuiltSequence:
                              f"{self.view_size[0]}x{self.view_size[1]})")
         return views
 
-    def scene(self):
-        """A stand-in Scene (name, a camera, the view count and size) for code that expects one,
-        such as the player's title and rig read-outs. Nothing is rendered from it."""
-        return _stand_in_scene(self.folder, self.info.stem or self.folder.name, self.info.views, self.view_size,
-                               len(self.files))
-
     def close(self) -> None:
         pass
 
@@ -256,12 +253,13 @@ class QuiltSequence:
 class QuiltVideo:
     """The quilts of a video file (``<name>_qs{cols}x{rows}a{aspect}.mp4``), shaped like a
     QuiltSequence: frame i is video frame i mod len, decoded on demand (hrtgl.video.VideoReader:
-    in order, starting over when playback loops)."""
+    in order, starting over when playback loops). ``name``: the file's name before ``_qs``."""
 
     def __init__(self, path, views: int | None = None):
         from .video import VideoReader
         self.path = Path(path)
         self.info = parse_quilt_name(self.path, views)
+        self.name = self.info.stem or self.path.stem
         self.reader = VideoReader(self.path)
         w, h = self.reader.size
         if w < self.info.cols or h < self.info.rows:
@@ -283,11 +281,6 @@ class QuiltVideo:
         """(N, H, W, 3) uint8 views of frame ``frame`` (rows top-down)."""
         image = self.reader.frame(frame % len(self))
         return quilt_tiles(image, self.info.cols, self.info.rows, self.info.views)
-
-    def scene(self):
-        """A stand-in Scene, as QuiltSequence.scene()."""
-        return _stand_in_scene(self.path, self.info.stem or self.path.stem, self.info.views, self.view_size,
-                               len(self))
 
     def close(self) -> None:
         self.reader.close()
@@ -315,66 +308,3 @@ def quilt_video_path(path, cols: int, rows: int, view_size, views: int) -> Path:
         return path
     name = quilt_name(path.stem, cols, rows, *view_size, views=views)
     return path.with_name(name[:-len(".png")] + path.suffix)
-
-
-def _stand_in_scene(path, name: str, views: int, view_size, frames: int):
-    from .scene import Camera, Light, Material, RigSpec, Scene, SceneObject
-    cam = Camera(position=(0.0, 0.0, 1.0), target=(0.0, 0.0, 0.0))
-    return Scene(path=Path(path), name=name, camera=cam,
-                 rig=RigSpec(views=views, refs=1, view_size=view_size),
-                 lights=(Light(position=(0.0, 0.0, 1.0)),),
-                 objects=(SceneObject(name="quilt", primitive="plane", params=(), mesh=None,
-                                      material=Material()),),
-                 frames=frames)
-
-
-class QuiltPlayback:
-    """A QuiltSequence (or QuiltVideo) interleaved live, shaped like a Renderer for the player: ``scene``,
-    ``rig``, ``method``, ``fill``, ``timings``, ``render_to(framebuffer, frame)``, ``close()``.
-    ``set_rig`` and ``set_camera`` raise HrtglError (a quilt's views are fixed); the player
-    prints that and goes on."""
-
-    def __init__(self, ctx, display, sequence: QuiltSequence, scene=None):
-        from .rig import resolve_rig
-        self.ctx = ctx
-        self.display = display
-        self.sequence = sequence
-        self.scene = scene if scene is not None else sequence.scene()
-        self.rig = resolve_rig(self.scene, display)
-        self.method = "quilt"
-        self.fill = "linear"
-        self.timings: dict[str, float] = {}
-        self._shown = None
-        self.quilts = QuiltInterleaver(ctx, display)
-        self.programs = self.quilts.programs   # the player's overlay shares them
-
-    @property
-    def renderer_string(self) -> str:
-        from .context import renderer_string
-        return renderer_string(self.ctx)
-
-    def render_to(self, framebuffer, frame: int = 0, method=None) -> None:
-        import time
-        index = frame % len(self.sequence)
-        t0 = time.perf_counter()
-        if self._shown != index:
-            self.quilts.upload(self.sequence.views(index))
-            self._shown = index
-        t1 = time.perf_counter()
-        self.quilts.render_to(framebuffer)
-        self.timings = {"load_upload": (t1 - t0) * 1e3, "interleave": (time.perf_counter() - t1) * 1e3}
-
-    def set_rig(self, rig=None, **changes):
-        raise HrtglError("playing quilts: the views and the rig are fixed by the quilt files")
-
-    def set_camera(self, camera):
-        raise HrtglError("playing quilts: the camera is fixed by the quilt files")
-
-    def set_fill(self, fill: str) -> None:
-        self.fill = fill   # nothing to fill: the views are complete
-
-    def close(self) -> None:
-        if self.quilts is not None:
-            self.quilts.release()
-            self.quilts = None
-            self.sequence.close()

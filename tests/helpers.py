@@ -109,6 +109,24 @@ view_size = [32, 24]
     return load_display(path)
 
 
+def source_panels(ctx, source, frames) -> list[np.ndarray]:
+    """The panels a player frame source (hrtgl.player.source) draws for ``frames``, through an
+    offscreen framebuffer on ``ctx``: (H, W, 3) uint8, rows top-down. Opens and closes it."""
+    from hrtgl.gl import release_framebuffer
+    rb = ctx.renderbuffer(source.display.size, 4)
+    fbo = ctx.framebuffer([rb])
+    w, h = source.display.size
+    source.open(ctx, print)
+    try:
+        panels = []
+        for frame in frames:
+            source.render_to(fbo, frame)
+            panels.append(np.frombuffer(fbo.read(components=3, alignment=1), np.uint8).reshape(h, w, 3)[::-1])
+        return panels
+    finally:
+        source.close()
+        release_framebuffer(ctx, fbo, rb)
+
 def render_map(ctx, display, n):
     """Run the GPU interleave pass on views whose pixels hold their view index."""
     from hrtgl.gl import release_framebuffer

@@ -87,7 +87,7 @@ def test_the_graph_is_read():
     g = graph()
     assert "hrtgl.renderer" in g and "hrtgl.commands.render" in g
     assert "hrtgl.cameras" in g["hrtgl.renderer"]          # from .cameras import ...
-    assert "hrtgl.gl" in g["hrtgl.player"]                 # from . import gl: the module, not the package
+    assert "hrtgl.gl" in g["hrtgl.player.loop"]            # from .. import gl: the module, not the package
     assert "hrtgl.renderer" in g["hrtgl.commands.render"]  # from ..renderer import ...
 
 

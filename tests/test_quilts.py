@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from helpers import ROOT, SCENES, interleave_reference
+from helpers import ROOT, SCENES, interleave_reference, source_panels
 from hrtgl.errors import HrtglError
 from hrtgl.output import make_quilt, quilt_grid, quilt_name
-from hrtgl.quilts import (QuiltInterleaver, QuiltPlayback, QuiltSequence, load_quilt, parse_quilt_name,
-                          quilt_tiles)
+from hrtgl.player import QuiltSource
+from hrtgl.quilts import QuiltInterleaver, QuiltSequence, load_quilt, parse_quilt_name, quilt_tiles
 
 
 def test_parse_names():
@@ -87,27 +87,17 @@ def test_ecvir_quilt_round_trip(ctx, tmp_path, knot, small_display):
 
 
 def test_playback_sequence(ctx, tmp_path, small_display):
-    from hrtgl.gl import release_framebuffer
+    """The player's quilt source: a folder's quilts in name order, looping, interleaved."""
     rng = np.random.default_rng(3)
     seqs = [rng.integers(0, 256, (8, 24, 32, 3), dtype=np.uint8) for _ in range(3)]
     for i, views in enumerate(seqs):
         Image.fromarray(make_quilt(views, 4, 2)).save(tmp_path / f"clip_{i:04d}_qs4x2a1.3333.png")
     (tmp_path / "notes.txt").write_text("not a quilt")
     seq = QuiltSequence(tmp_path)
-    assert len(seq) == 3 and seq.view_size == (32, 24) and seq.scene().name == "clip_0000"
-    rb = ctx.renderbuffer(small_display.size, 4)
-    fbo = ctx.framebuffer([rb])
-    play = QuiltPlayback(ctx, small_display, seq)
-    assert play.rig.views == 8
-    got = []
-    for frame in (0, 1, 2, 3):
-        play.render_to(fbo, frame)
-        data = np.frombuffer(fbo.read(components=3, alignment=1), np.uint8)
-        got.append(data.reshape(288, 384, 3)[::-1])
-    with pytest.raises(HrtglError, match="fixed by the quilt"):
-        play.set_rig(views=4)
-    play.close()
-    release_framebuffer(ctx, fbo, rb)
+    assert len(seq) == 3 and seq.view_size == (32, 24) and seq.name == "clip_0000"
+    source = QuiltSource(seq, small_display)
+    assert source.live is None and "fixed by the quilt files" in source.fixed
+    got = source_panels(ctx, source, (0, 1, 2, 3))
     for frame, panel in enumerate(got):
         assert np.array_equal(panel, interleave_reference(small_display, seqs[frame % 3]))
     Image.fromarray(make_quilt(seqs[0][:4], 2, 2)).save(tmp_path / "clip_0009_qs2x2a1.3333.png")

@@ -9,11 +9,12 @@ import sys
 import numpy as np
 import pytest
 
-from helpers import ROOT, SCENES, interleave_reference, run_main
+from helpers import ROOT, SCENES, interleave_reference, run_main, source_panels
 from hrtgl.errors import HrtglError
 from hrtgl.metrics import psnr
 from hrtgl.output import make_quilt
-from hrtgl.quilts import QuiltPlayback, QuiltVideo, quilt_sequence, quilt_tiles
+from hrtgl.player import QuiltSource
+from hrtgl.quilts import QuiltVideo, quilt_sequence, quilt_tiles
 from hrtgl.video import Encoding, VideoReader, VideoWriter, require_av
 
 # the quilt encoding (4:2:0, crf 15) measured 37.7-38.2 dB on the knot's 16-view quilts
@@ -80,7 +81,7 @@ def test_quilt_video_round_trip(tmp_path, rendered):
     assert psnr(decode(tmp_path / "panel420.mp4")[0], rendered[0][0]) < min(scores) - 5   # 29.2 vs 37.5 dB
     sequence = quilt_sequence(path)
     assert isinstance(sequence, QuiltVideo) and len(sequence) == 3 and sequence.view_size == (256, 192)
-    assert sequence.views(2).shape == (8, 192, 256, 3) and sequence.scene().frames == 3
+    assert sequence.views(2).shape == (8, 192, 256, 3) and sequence.name == "knot"
     sequence.close()
 
 
@@ -203,21 +204,14 @@ def random_quilt_video(path, frames: int, views: int, seed: int) -> list:
 
 def test_quilt_video_playback(ctx, tmp_path, small_display):
     """The player's quilt source reads a video in order and starts over when it loops."""
-    from hrtgl.gl import release_framebuffer
     path = tmp_path / "loop_qs4x2a1.3333_v7.mkv"
     views = random_quilt_video(path, 3, 7, seed=7)
-    rb = ctx.renderbuffer(small_display.size, 4)
-    fbo = ctx.framebuffer([rb])
-    play = QuiltPlayback(ctx, small_display, quilt_sequence(path))
-    assert play.rig.views == 7 and play.scene.name == "loop"
-    try:
-        for frame in (0, 1, 2, 3, 5, 4):
-            play.render_to(fbo, frame)
-            shown = np.frombuffer(fbo.read(components=3, alignment=1), np.uint8).reshape(288, 384, 3)[::-1]
-            assert np.array_equal(shown, interleave_reference(small_display, views[frame % 3])), frame
-    finally:
-        play.close()
-        release_framebuffer(ctx, fbo, rb)
+    source = QuiltSource(quilt_sequence(path), small_display)
+    assert source.name == "loop" and source.sequence.info.views == 7
+    frames = (0, 1, 2, 3, 5, 4)
+    for frame, shown in zip(frames, source_panels(ctx, source, frames)):
+        assert np.array_equal(shown, interleave_reference(small_display, views[frame % 3])), frame
+    assert source.sequence is None                      # closed, with its video reader
 
 
 def test_play_quilt_video_in_a_window(tmp_path, small_display):

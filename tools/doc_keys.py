@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Write the player's key table (hrtgl/player.py KEY_TABLE) into docs/player.md, between its
+"""Write the player's key table (hrtgl/player/controls.py KEY_TABLE) into docs/player.md, between its
 <!-- keys:begin ... --> and <!-- keys:end --> lines (tests/test_player.py checks it is current).
 
     .venv/bin/python tools/doc_keys.py [docs/player.md]

@@ -45,7 +45,7 @@ def check_record(folder: Path, frames: int | None, force: bool) -> Path:
 
 def run(args) -> int:
     from ..methods import REGISTRY
-    from ..player import Player
+    from ..player import Player, SceneSource
     if args.method not in REGISTRY:
         raise HrtglError(f"--method {args.method}: must be one of {', '.join(REGISTRY)}")
     if args.quilts is not None:
@@ -54,24 +54,24 @@ def run(args) -> int:
         raise HrtglError("give a SCENE to play, or --quilts DIR")
     from ..cameras import resolve_rig
     scene, display, meshes = load_inputs_and_meshes(args)
-    overrides = rig_overrides(args)
-    preflight_warnings(args, scene, display, resolve_rig(scene, display, **overrides), meshes,
-                       range(args.frames or scene.frames))
+    rig = resolve_rig(scene, display, **rig_overrides(args))
+    preflight_warnings(args, scene, display, rig, meshes, range(args.frames or scene.frames))
     record = check_record(Path(args.record), args.frames, args.force) if args.record else None
     shots = Path(args.screenshots)
     if not shots.is_dir():
         raise HrtglError(f"--screenshots {shots}: not a folder")
-    with Player(scene, display, method=args.method, fill=args.fill, monitor=args.monitor,
-                windowed=args.windowed, frames=args.frames, record=record, screenshots=shots,
-                panel_pass=args.panel_pass, resolve=args.resolve, meshes=meshes, **overrides) as player:
+    source = SceneSource(scene, display, rig, method=args.method, fill=args.fill, resolve=args.resolve,
+                         panel_pass=args.panel_pass, meshes=meshes)
+    with Player(source, monitor=args.monitor, windowed=args.windowed, frames=args.frames, record=record,
+                screenshots=shots) as player:
         return player.run()
 
 
 def play_quilts(args) -> int:
-    """``--quilts DIR_OR_VIDEO``: the player's window and keys, frames from hrtgl.quilts.QuiltPlayback."""
+    """``--quilts DIR_OR_VIDEO``: the player's window and keys, frames from hrtgl.player.QuiltSource."""
     from ..display import load_display
-    from ..player import Player
-    from ..quilts import QuiltPlayback, quilt_sequence
+    from ..player import Player, QuiltSource
+    from ..quilts import quilt_sequence
     if args.scene is not None:
         raise HrtglError(f"give a SCENE or --quilts DIR, not both (got {args.scene} and --quilts {args.quilts})")
     for flag in ("refs", "view_size", "zero_parallax", "viewing_angle", "fit"):
@@ -79,11 +79,10 @@ def play_quilts(args) -> int:
             raise HrtglError(f"--{flag.replace('_', '-')}: not with --quilts (the quilts fix the views)")
     display = load_display(args.display)
     sequence = quilt_sequence(args.quilts, views=args.views)
-    scene = sequence.scene()
     record = check_record(Path(args.record), args.frames, args.force) if args.record else None
     shots = Path(args.screenshots)
     if not shots.is_dir():
         raise HrtglError(f"--screenshots {shots}: not a folder")
-    with Player(scene, display, monitor=args.monitor, windowed=args.windowed, frames=args.frames, record=record,
-                screenshots=shots, source=lambda ctx: QuiltPlayback(ctx, display, sequence, scene)) as player:
+    with Player(QuiltSource(sequence, display), monitor=args.monitor, windowed=args.windowed, frames=args.frames,
+                record=record, screenshots=shots) as player:
         return player.run()
