@@ -44,10 +44,11 @@ def test_steps(keys):
     c.on_key("0")
     c.on_key("9", shift=True)
     assert r.rig.viewing_angle == pytest.approx(a0 + ANGLE_FINE - ANGLE_COARSE)
+    c.on_key("LEFT_BRACKET", shift=True)
+    assert r.rig.views == 8
+    c.on_key("RIGHT_BRACKET", shift=True)
     c.on_key("LEFT_BRACKET")
     assert r.rig.views == 15
-    c.on_key("RIGHT_BRACKET", shift=True)
-    assert r.rig.views == 30
     c.on_key("PERIOD")
     assert r.rig.refs == 5
     c.on_key("COMMA", repeat=True)                 # steps act on key repeat too
