@@ -134,12 +134,11 @@ class QuiltInterleaver:
     into any framebuffer of the panel's size; ``panel(views)`` does both and reads it back.
     """
 
-    def __init__(self, ctx, display, programs=None):
+    def __init__(self, ctx, display):
         from .shaders import ProgramCache
         self.ctx = ctx
         self.display = display
-        self._own_programs = programs is None
-        self.programs = programs if programs is not None else ProgramCache(ctx)
+        self.programs = ProgramCache(ctx)
         self.colors = None
         self.shape = None
         self.target = None   # the PanelTarget panel() draws into, made on first use
@@ -188,8 +187,7 @@ class QuiltInterleaver:
             self.colors = None
         self.inter.release()
         self.panel_map.release()
-        if self._own_programs:
-            self.programs.release()
+        self.programs.release()
         self.inter = None
 
     def __enter__(self):
