@@ -123,11 +123,9 @@ class Renderer:
         whose size changed. A bad value raises HrtglError and keeps the old rig."""
         cam = self.scene.camera
         if rig is None:
-            new = self.rig.with_changes(near=cam.near, **changes)   # validated as it is made
+            new = self.rig.with_changes(near=cam.near, display=self.display, **changes)   # validated as it is made
         else:
-            new = rig
-            new.check_near(cam.near)   # a rig made elsewhere meets this camera here
-        self.display.check_views(new.views)
+            new = rig.checked_for(cam.near, self.display)   # a rig made for another camera or display is checked here
         probe = CameraArray(cam, new)
         cams = CameraArray(cam, new, guard_pixels(new, probe.zpp_width, self.geometry.nearest_depth(probe)))
         layout = key_layout(cams.ref_size[0], new.refs, cam.near, cam.far)   # may refuse the rig

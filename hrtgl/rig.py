@@ -10,7 +10,7 @@ so an input is refused with its own file, key or flag named, by the same numbers
 from __future__ import annotations
 
 import math
-from dataclasses import InitVar, dataclass, fields
+from dataclasses import InitVar, dataclass, fields, replace
 
 import numpy as np
 
@@ -82,7 +82,10 @@ class Rig:
 
     Give ``spacing`` or ``viewing_angle`` as None and it follows from the other (Eq. 2);
     with both given they are taken as they are. ``near``, the camera's near plane, when
-    known: the zero-parallax distance must lie beyond it (see :meth:`check_near`)."""
+    known: the zero-parallax distance must lie beyond it (:func:`check_zero_parallax`).
+    ``display``, when known: its lens must give every view some subpixels
+    (Display.check_views). The rig remembers both, so that a Renderer meeting it with the
+    same camera and display checks neither again (:meth:`checked_for`)."""
     views: int
     refs: int
     zero_parallax: float
@@ -90,8 +93,9 @@ class Rig:
     viewing_angle: float | None
     view_size: tuple[int, int]
     near: InitVar[float | None] = None
+    display: InitVar[object] = None
 
-    def __post_init__(self, near):
+    def __post_init__(self, near, display):
         n, m, d_h = self.views, self.refs, self.zero_parallax
         if not 1 <= n <= MAX_VIEWS:
             raise HrtglError(f"views = {n}: must be in 1..{MAX_VIEWS} (the GL texture-array layer limit)")
@@ -120,23 +124,31 @@ class Rig:
         if n * layer_bytes > MAX_TEXTURE_BYTES:
             raise HrtglError(f"views = {n} at {w}x{h}: a 4-byte-per-pixel view array would exceed the "
                              f"2 GiB texture limit; at most {MAX_TEXTURE_BYTES // layer_bytes} views at this size")
+        if display is not None:
+            display.check_views(n)
+        # what it was checked against (not fields: equality, as_dict and asdict leave them out)
+        object.__setattr__(self, "_near", near)
+        object.__setattr__(self, "_display", display)
 
     @property
     def ref_views(self) -> tuple[int, ...]:
         return reference_indices(self.views, self.refs)
 
-    def check_near(self, near: float) -> None:
-        """Raise HrtglError unless the zero-parallax plane lies beyond ``near`` (for a rig
-        made without the camera's near plane, meeting a camera)."""
-        check_zero_parallax(self.zero_parallax, near)
+    def checked_for(self, near: float, display) -> "Rig":
+        """This rig, met with a camera's near plane and a display: itself when it was made
+        for them, else a copy checked against them as it is made."""
+        if self._near == near and self._display == display:
+            return self
+        return replace(self, near=near, display=display)
 
-    def with_changes(self, near: float | None = None, **changes) -> "Rig":
-        """A copy with some values changed, validated; angle and spacing stay consistent (the
-        spacing follows the angle unless only the spacing changes)."""
+    def with_changes(self, near: float | None = None, display=None, **changes) -> "Rig":
+        """A copy with some values changed, validated (against ``near`` and ``display`` when
+        given); angle and spacing stay consistent (the spacing follows the angle unless only
+        the spacing changes)."""
         values = {f.name: getattr(self, f.name) for f in fields(self)}
         values.update(changes)
         values["viewing_angle" if "spacing" in changes and "viewing_angle" not in changes else "spacing"] = None
-        return Rig(**values, near=near)
+        return Rig(**values, near=near, display=display)
 
     def as_dict(self, ref_views: bool = False) -> dict:
         """The rig as JSON values (render.json, batch.json, the bench), ``ref_views`` included when asked."""
@@ -150,8 +162,9 @@ class Rig:
 
 def resolve_rig(scene, display, views=None, refs=None, zero_parallax=None,
                 viewing_angle=None, spacing=None, view_size=None) -> Rig:
-    """The rig of ``scene`` on ``display``. Precedence: explicit arguments (the CLI) > the
-    scene's [rig] > the display profile; d_h defaults to the camera's distance to its target."""
+    """The rig of ``scene`` on ``display``, checked against the camera's near plane and the
+    display's lens. Precedence: explicit arguments (the CLI) > the scene's [rig] > the display
+    profile; d_h defaults to the camera's distance to its target."""
     spec = scene.rig
     cam = scene.camera
 
@@ -167,4 +180,4 @@ def resolve_rig(scene, display, views=None, refs=None, zero_parallax=None,
     size = tuple(pick(view_size, spec.view_size, display.view_size))
     return Rig(views=int(pick(views, spec.views, display.views)), refs=int(pick(refs, spec.refs, display.refs)),
                zero_parallax=float(d_h), spacing=None if spacing is None else float(spacing), viewing_angle=angle,
-               view_size=(int(size[0]), int(size[1])), near=cam.near)
+               view_size=(int(size[0]), int(size[1])), near=cam.near, display=display)
