@@ -23,27 +23,12 @@ import sys
 import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
 from pathlib import Path
 
-from .display import Display
 from .errors import HrtglError
-from .rig import DEFAULT_FILL, DEFAULT_RESOLVE, Rig
-from .scene import Scene
+from .manifest import BATCH_MANIFEST, Job, Manifest, Resumed, resume, write_frame
 
 CONNECT_TIMEOUT_S = 30.0
-
-
-@dataclass(frozen=True)
-class Job:
-    """Everything a worker needs to render any frame of a batch (pickled to the workers)."""
-    scene: Scene
-    display: Display
-    rig: Rig
-    method: str = "hrt"
-    fill: str = DEFAULT_FILL
-    resolve: str = DEFAULT_RESOLVE
-    quilt: bool = False
 
 
 # ------------------------------------------------------------------ worker side
@@ -62,14 +47,12 @@ def _gl_executor() -> ThreadPoolExecutor:
 
 def _renderer_for(job: Job):
     """This process's Renderer for ``job``: created on first use, reused while the job is the same."""
-    from .renderer import Renderer
     if _cache.get("job") != job:
         old = _cache.pop("renderer", None)
         _cache.pop("job", None)
         if old is not None:
             old.close()
-        _cache["renderer"] = Renderer(job.scene, job.display, job.rig, method=job.method, fill=job.fill,
-                                      resolve=job.resolve)
+        _cache["renderer"] = job.renderer()
         _cache["job"] = job
         _cache["frames"] = 0
     _cache["frames"] += 1
@@ -117,78 +100,6 @@ def parse_frames(text: str, scene_frames: int) -> range:
     return range(start, stop)
 
 
-def png_is_complete(path: Path, size: tuple[int, int] | None = None, sha256: str | None = None) -> bool:
-    """True if ``path`` is a PNG that decodes completely (of ``size`` = (width, height), and whose
-    bytes hash to ``sha256``, when given). hrtgl.output.verify_png does the checking."""
-    from .output import verify_png
-    if size is None:
-        from PIL import Image
-        try:
-            with Image.open(path) as im:
-                im.load()
-                size = im.size
-        except Exception:   # missing, truncated, not an image
-            return False
-    return verify_png(path, (size[1], size[0], 3), sha256) is None
-
-
-def frame_names(scene_name: str, frame: int, rig: Rig) -> tuple[str, str]:
-    """(panel, quilt) file names of a frame: those of ``hrtgl render`` with several frames."""
-    from .output import quilt_grid, quilt_name
-    cols, rows = quilt_grid(rig.views, *rig.view_size)
-    return f"panel_{frame:04d}.png", quilt_name(f"{scene_name}_{frame:04d}", cols, rows, *rig.view_size,
-                                                views=rig.views)
-
-
-def job_params(job: Job) -> dict:
-    """What a resumed batch must share with the one whose frames it keeps (JSON-normalized)."""
-    from .output import input_params
-    return input_params(job.scene, job.display, job.rig, method=job.method, fill=job.fill, resolve=job.resolve,
-                        quilt=job.quilt)
-
-
-def recorded_frames(out: Path, params: dict, force: bool) -> dict[int, dict]:
-    """{frame: entry} of out/batch.json when it was made with the same parameters. Another
-    batch's batch.json there is an error unless ``force`` (which keeps nothing)."""
-    import json
-    path = out / "batch.json"
-    if force or not path.exists():
-        return {}
-    try:
-        old = json.loads(path.read_text())
-        there = old["params"]
-        entries = old.get("frames", [])
-    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError) as exc:
-        raise HrtglError(f"{path}: not a batch.json this hrtgl can resume from ({type(exc).__name__}); "
-                         "use --force to render every frame again, or another --out") from None
-    for key, value in params.items():
-        if there.get(key) != value:
-            raise HrtglError(f"{path}: that batch has {key} = {there.get(key)!r}, this run {value!r}; "
-                             "use --force to render every frame again, or another --out")
-    return {e["frame"]: e for e in entries if isinstance(e, dict) and isinstance(e.get("frame"), int)}
-
-
-def pending_frames(job: Job, frames: range, out: Path, force: bool,
-                   recorded: dict[int, dict] | None = None) -> tuple[list[int], list[int]]:
-    """(frames to render, frames already complete) for a resumed batch. A frame is complete when
-    its PNGs decode fully at the right size and, if batch.json recorded them, hash as recorded."""
-    recorded = recorded or {}
-    todo, done = [], []
-    qsize = None
-    if job.quilt:
-        from .output import quilt_grid
-        cols, rows = quilt_grid(job.rig.views, *job.rig.view_size)
-        qsize = (cols * job.rig.view_size[0], rows * job.rig.view_size[1])
-    for f in frames:
-        panel, quilt = frame_names(job.scene.name, f, job.rig)
-        entry = recorded.get(f, {})
-        ok = not force and png_is_complete(out / panel, job.display.size, entry.get("panel_sha256"))
-        if ok and job.quilt:
-            ok = png_is_complete(out / quilt, qsize, entry.get("quilt_sha256"))
-        (done if ok else todo).append(f)
-    return todo, done
-
-
 def dask_distributed():
     """The dask.distributed module; HrtglError naming the extra where it is not installed
     (rendering and playing do not need it)."""
@@ -207,7 +118,7 @@ def encode_video(job: Job, frames: range, out: Path, path: Path, fps: float, pro
     from .quilts import read_image
     from .video import encode_images
     index = 1 if job.quilt else 0
-    files = [out / frame_names(job.scene.name, f, job.rig)[index] for f in frames]
+    files = [out / job.files(f)[index] for f in frames]
     return encode_images(path, (read_image(f) for f in files), "quilt" if job.quilt else "panel", fps,
                          total=len(files), progress=progress)
 
@@ -249,25 +160,23 @@ def run_batch(job: Job, frames: range, out: Path, *, scheduler: str | None = Non
     kept unless ``force``), every file written atomically. Returns the batch record, also
     written as out/batch.json: ``frames`` (an entry per complete frame, kept or new),
     ``rendered`` and ``skipped`` (frame numbers), ``workers`` (frames per worker)."""
-    import hashlib
     from tqdm import tqdm
-    from .output import atomic_write_bytes, prepare_out_dir, remove_stale_temps, write_json
+    from .output import prepare_out_dir, remove_stale_temps
     dask_distributed()   # before the output folder is made
     out = prepare_out_dir(out)
-    params = job_params(job)
-    recorded = recorded_frames(out, params, force)
-    todo, done = pending_frames(job, frames, out, force, recorded)
-    names = [out / n for f in frames for n in frame_names(job.scene.name, f, job.rig)] + [out / "batch.json"]
-    remove_stale_temps(names)   # what a killed run left half-written
+    params = job.params()
+    path = out / BATCH_MANIFEST
+    found = Resumed({}, [], False) if force else resume(job, params, out, BATCH_MANIFEST, frames, unrecorded=True)
+    remove_stale_temps(job.outputs(out, frames) + [path])   # what a killed run left half-written
+    done = sorted(found.kept)
+    todo = [f for f in frames if f not in found.kept]
     record = dict(record or {})
-    record.update(params=params, skipped=done, rendered=[], workers={})
-    record["frames"] = [recorded[f] for f in done if f in recorded]
-    record["frames"] += [{"frame": f, "panel": frame_names(job.scene.name, f, job.rig)[0]}
-                         for f in done if f not in recorded]
+    record.update(params=params, skipped=done, rendered=[], workers={}, frames=[])
+    manifest = Manifest(path, record, dict(found.kept))
     if done:
         say(f"batch: {len(done)} of {len(frames)} frames already complete in {out}, kept")
     if not todo:
-        write_json(out / "batch.json", record)
+        manifest.write()
         return record
     t0 = time.perf_counter()
     client, cluster = connect(scheduler, workers)
@@ -288,21 +197,11 @@ def run_batch(job: Job, frames: range, out: Path, *, scheduler: str | None = Non
                     res = fut.result()
                 except HrtglError as exc:
                     raise HrtglError(f"frame {frame}: {exc}") from None
-                panel, quilt = frame_names(job.scene.name, frame, job.rig)
-                data = res.pop("panel_png")
-                atomic_write_bytes(out / panel, data)
-                entry = {"frame": frame, "panel": panel, "panel_sha256": hashlib.sha256(data).hexdigest()}
-                if "quilt_png" in res:
-                    data = res.pop("quilt_png")
-                    atomic_write_bytes(out / quilt, data)
-                    entry.update(quilt=quilt, quilt_sha256=hashlib.sha256(data).hexdigest())
+                entry = write_frame(out, frame, job.files(frame), res.pop("panel_png"), res.pop("quilt_png", None))
                 entry.update(res)
-                record["frames"].append(entry)
-                record["rendered"].append(frame)
+                record["rendered"] = sorted(record["rendered"] + [frame])
                 record["workers"][res["worker"]] = record["workers"].get(res["worker"], 0) + 1
-                record["frames"].sort(key=lambda e: e["frame"])
-                record["rendered"].sort()
-                write_json(out / "batch.json", record)
+                manifest.add(entry)
                 bar.update(1)
         finally:
             bar.close()
@@ -313,5 +212,5 @@ def run_batch(job: Job, frames: range, out: Path, *, scheduler: str | None = Non
         if cluster is not None:
             cluster.close()
     record["wall_s"] = time.perf_counter() - t0
-    write_json(out / "batch.json", record)
+    manifest.write()
     return record

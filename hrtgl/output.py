@@ -123,24 +123,6 @@ def verify_png(path: Path, shape, sha256: str | None = None) -> str | None:
     return None
 
 
-def input_params(scene, display, rig, **options) -> dict:
-    """What a resumed batch (render --resume, batch) must share with the one whose frames it
-    keeps, JSON-normalized: the scene, mesh and display files by SHA-256, the display's name,
-    ``options`` (method, fill, ...) in their order, and the rig."""
-    source = Path(display.source) if display.source else None
-    params = {
-        "scene": str(Path(scene.path).resolve()),
-        "scene_sha256": file_sha256(scene.path) if Path(scene.path).is_file() else None,
-        "mesh_sha256": {str(o.mesh): file_sha256(o.mesh) for o in scene.objects
-                        if o.mesh is not None and Path(o.mesh).is_file()},
-        "display": display.name,
-        "display_sha256": file_sha256(source) if source is not None and source.is_file() else None,
-        **options,
-        "rig": rig.as_dict(),
-    }
-    return json.loads(json.dumps(params))
-
-
 def remove_stale_temps(targets) -> int:
     """Delete the temporary files that atomic writes of ``targets`` left unfinished (a killed run)."""
     count = 0

@@ -12,9 +12,10 @@ from PIL import Image
 from helpers import ROOT, SCENES
 from hrtgl import distributed
 from hrtgl.rig import resolve_rig
-from hrtgl.distributed import Job, frame_names, parse_frames, pending_frames, png_is_complete, run_batch
+from hrtgl.distributed import Job, parse_frames, run_batch
 from hrtgl.errors import HrtglError
-from hrtgl.output import make_quilt
+from hrtgl.manifest import BATCH_MANIFEST, resume
+from hrtgl.output import make_quilt, verify_png
 from hrtgl.renderer import Renderer
 
 
@@ -56,7 +57,7 @@ def test_batch_identical_to_single_process(ctx, cluster, tmp_path, knot, small_d
     assert sum(rec["workers"].values()) == 3
     with Renderer(knot, small_display, rig, ctx=ctx) as r:
         for f in frames:
-            panel_name, quilt_name = frame_names(knot.name, f, rig)
+            panel_name, quilt_name = job.files(f)
             assert np.array_equal(read(tmp_path / panel_name), r.panel(f)), f
             assert np.array_equal(read(tmp_path / quilt_name), make_quilt(r.views(f))), f
     assert (tmp_path / "batch.json").is_file()
@@ -67,19 +68,21 @@ def test_batch_resume(cluster, tmp_path, knot, small_display):
     rig = resolve_rig(knot, small_display, views=4, view_size=(128, 96))
     job = Job(scene=knot, display=small_display, rig=rig, method="ecvir")
     run_batch(job, range(0, 3), tmp_path, scheduler=cluster.scheduler_address, progress=False, say=lambda s: None)
-    names = [tmp_path / frame_names(knot.name, f, rig)[0] for f in range(3)]
+    names = [tmp_path / job.files(f)[0] for f in range(3)]
     kept = names[0].stat()
     names[1].write_bytes(names[1].read_bytes()[:100])       # a truncated copy
     names[2].unlink()
-    assert not png_is_complete(names[1]) and png_is_complete(names[0], small_display.size)
-    assert pending_frames(job, range(0, 3), tmp_path, force=False) == ([1, 2], [0])
+    assert verify_png(names[1], job.panel_shape()) and verify_png(names[0], job.panel_shape()) is None
+    found = resume(job, job.params(), tmp_path, BATCH_MANIFEST, range(0, 3), unrecorded=True)
+    assert sorted(found.kept) == [0] and [f for f, _ in found.failed] == [1, 2]   # truncated, missing
     said = []
     rec = run_batch(job, range(0, 3), tmp_path, scheduler=cluster.scheduler_address, progress=False,
                     say=said.append)
     assert rec["skipped"] == [0] and rec["rendered"] == [1, 2]
     assert [e["frame"] for e in rec["frames"]] == [0, 1, 2]
     assert "1 of 3 frames already complete" in said[0]
-    assert names[0].stat().st_mtime_ns == kept.st_mtime_ns and all(png_is_complete(n) for n in names)
+    assert names[0].stat().st_mtime_ns == kept.st_mtime_ns and all(verify_png(n, job.panel_shape()) is None
+                                                                   for n in names)
     rec = run_batch(job, range(0, 3), tmp_path, scheduler=cluster.scheduler_address, progress=False,
                     say=said.append)
     assert rec["skipped"] == [0, 1, 2] and rec["rendered"] == []

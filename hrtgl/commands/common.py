@@ -158,6 +158,69 @@ def rig_record(rig) -> dict:
     return rig.as_dict(ref_views=True)
 
 
+def add_batch_args(p) -> None:
+    """The options of a batch of frames into an output folder, the same for hrtgl render and
+    hrtgl batch (each adds its own --frames and --video)."""
+    from ..video import DEFAULT_FPS, fps_arg
+    add_scene_args(p)
+    add_free_space_arg(p)
+    add_panel_pass_arg(p)
+    p.add_argument("--method", default="hrt", help="hrt (default), ecvir, or another registered method")
+    p.add_argument("--out", metavar="DIR", help="output folder (default out/<scene name>)")
+    p.add_argument("--save-views", "--quilt", dest="quilt", action="store_true",
+                   help="also write the views as one quilt PNG per frame (Looking Glass layout)")
+    p.add_argument("--fps", type=fps_arg, metavar="FPS", help=f"frame rate of the --video (default {DEFAULT_FPS:g})")
+    p.add_argument("--force", action="store_true",
+                   help="start the batch over: render every frame again, overwriting existing outputs (and the "
+                        "--video)")
+    p.add_argument("--resume", action="store_true",
+                   help="continue an interrupted batch in --out: keep the frames its manifest (render.json, "
+                        "batch.json) records once they verify (decode, size, SHA-256), render the others "
+                        "(hrtgl batch always does; hrtgl render without it refuses to overwrite)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def check_batch_args(args) -> None:
+    """The batch options that cannot go together, and the method and fill, checked before
+    anything is created."""
+    from ..renderer import Renderer
+    Renderer._check_method(args.method)
+    Renderer._check_fill(args.fill)
+    if args.resume and args.force:
+        raise HrtglError("--resume and --force: give one (--resume continues a batch, --force starts it over)")
+    if args.video is None and args.fps is not None:
+        raise HrtglError("--fps: only with --video FILE")
+
+
+def video_target(job, video) -> tuple:
+    """(path, kind, (width, height)) of the --video ``video`` of ``job``: its panels, or with
+    --quilt its quilts (the path then gets the quilt name), checked and its folder made before
+    anything renders."""
+    from pathlib import Path
+    from ..output import prepare_out_dir, quilt_grid
+    from ..quilts import quilt_video_path
+    from ..video import ENCODINGS, require_av, video_format
+    require_av()
+    path = Path(video)
+    video_format(path)
+    kind = "quilt" if job.quilt else "panel"
+    rig = job.rig
+    if job.quilt:
+        cols, rows = quilt_grid(rig.views, *rig.view_size)
+        path = quilt_video_path(path, cols, rows, rig.view_size, rig.views)
+    height, width, _ = job.quilt_shape() if job.quilt else job.panel_shape()
+    ENCODINGS[kind].check_size(width, height, path)
+    prepare_out_dir(path.parent)
+    return path, kind, (width, height)
+
+
+def batch_job(args, scene, display, rig):
+    """The manifest.Job of the command line's batch options."""
+    from ..manifest import Job
+    return Job(scene=scene, display=display, rig=rig, method=args.method, fill=args.fill, resolve=args.resolve,
+               free_space=args.free_space, panel_pass=args.panel_pass, quilt=args.quilt, fit=bool(args.fit))
+
+
 def frame_range(frames: int | None) -> range:
     count = frames if frames is not None else 1
     if count < 1:
