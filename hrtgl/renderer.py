@@ -19,6 +19,7 @@ from .context import create_context, renderer_string
 from .display import Display
 from .errors import HrtglError
 from .methods import REGISTRY
+from .methods.base import FrameInputs, StageCache, panel_path
 from .rig import DEFAULT_FILL, DEFAULT_FREE_SPACE, DEFAULT_RESOLVE, free_space_for, FILLS, RESOLVES, Rig, resolve_rig
 from .scene import Scene
 from .shaders import ProgramCache
@@ -26,7 +27,7 @@ from .stages.common import StageTimer, scene_defines
 from .stages.dense import key_layout
 from .stages.geometry import SceneGeometry
 from .stages.interleave import PanelMap, PanelTarget
-from .stages.shade import check_panel_pass, choose_panel_pass
+from .stages.shade import check_panel_pass
 
 
 class Renderer:
@@ -69,8 +70,9 @@ class Renderer:
         self.programs = ProgramCache(self.ctx)
         self.timer = StageTimer(self.ctx)
         self.scene_defs = scene_defines(scene)
-        self._stages: dict[str, tuple] = {}
-        self._methods: dict[str, object] = {}
+        self._stages = StageCache()
+        self._inputs: FrameInputs | None = None   # what the methods render from, made on first use
+        self._methods: dict[str, object] = {}      # the methods made for those inputs
         self._panel = None        # the PanelTarget panel() draws into, made on first use
         self._ready = None
         self.rig = None
@@ -137,6 +139,7 @@ class Renderer:
         self.view_buffer = self.ctx.buffer(records.tobytes())
         self.ref_buffer = self.ctx.buffer(self.cams.reference_records().tobytes())
         self._ready = None
+        self._new_inputs()
         return new
 
     def set_camera(self, camera) -> None:
@@ -158,15 +161,13 @@ class Renderer:
         """'fused', 'two-pass' or 'auto' (see the class docstring)."""
         check_panel_pass(panel_pass)
         self.panel_pass = panel_pass
+        self._new_inputs()
 
     def panel_pass_for(self, method: str | None = None) -> str:
         """The panel path ('fused' or 'two-pass') ``method`` takes at the current rig."""
         method = method or self.method
-        if not REGISTRY[method].reads_dense_views:
-            return "fused"   # colour views (ecvir) or traced subpixels (brt): one path only
-        if self.panel_pass != "auto":
-            return self.panel_pass
-        return choose_panel_pass("auto", method, self.rig.views, self.rig.view_size, self.display.size)
+        self._check_method(method)
+        return panel_path(REGISTRY[method], self.panel_pass, self.rig, self.display.size)
 
     @property
     def free_space(self) -> bool:
@@ -178,29 +179,36 @@ class Renderer:
         self._check_resolve(resolve)
         self.resolve = resolve
         self._ready = None
+        self._new_inputs()
 
     def set_fill(self, fill: str) -> None:
         self._check_fill(fill)
         self.fill = fill
         self._ready = None
+        self._new_inputs()
 
-    def stage(self, name: str, key, factory):
-        """The cached stage ``name``, rebuilt by ``factory()`` when ``key`` (the rig values
-        its allocation depends on) changed since it was built."""
-        entry = self._stages.get(name)
-        if entry is not None and entry[0] != key:
-            self._stages.pop(name)[1].release()
-            entry = None
-        if entry is None:
-            entry = (key, factory())
-            self._stages[name] = entry
-        return entry[1]
+    def _new_inputs(self) -> None:
+        """The rig, the camera or an option changed: the methods are made again, for new inputs."""
+        self._inputs = None
+        self._methods.clear()
+
+    def frame_inputs(self) -> FrameInputs:
+        """What the methods render from at the current rig, camera and options."""
+        if self._inputs is None:
+            self._inputs = FrameInputs(
+                ctx=self.ctx, programs=self.programs, timer=self.timer, stages=self._stages, geometry=self.geometry,
+                panel_map=self.panel_map, scene_defs=self.scene_defs, scene=self.scene, panel_size=self.display.size,
+                rig=self.rig, cams=self.cams, layout=self.layout, view_buffer=self.view_buffer,
+                ref_buffer=self.ref_buffer, fill=self.fill, resolve=self.resolve, free_space=self.free_space,
+                warp_refs=self.warp_refs, panel_pass=self.panel_pass)
+        return self._inputs
 
     def method_impl(self, method: str | None = None):
+        """The method ``method`` (default: the renderer's), made for the current inputs."""
         method = method or self.method
         self._check_method(method)
         if method not in self._methods:
-            self._methods[method] = REGISTRY[method](self)
+            self._methods[method] = REGISTRY[method](self.frame_inputs())
         return self._methods[method]
 
     def panel_framebuffer(self):
@@ -246,10 +254,7 @@ class Renderer:
 
     def gbuffers(self) -> dict[str, np.ndarray]:
         """Decoded reference G-buffers of the last HRT frame (see GBuffers.read)."""
-        if "gbuffers" not in self._stages:
-            raise HrtglError("no HRT frame has been rendered yet")
-        cam = self.scene.camera
-        return self._stages["gbuffers"][1].read(cam.near, cam.far, self.geometry.material_records)
+        return self.method_impl("hrt").read_gbuffers()
 
     def dense_stats(self, method: str = "hrt") -> dict[str, int]:
         """The dense stage's counts of the last frame of ``method`` (hrt, dibr): see HRT.dense_stats."""
@@ -263,8 +268,8 @@ class Renderer:
         """Release every GL object (stages in reverse order), then the context if owned. Idempotent."""
         if getattr(self, "ctx", None) is None:
             return
-        for name in reversed(list(self._stages)):
-            self._stages.pop(name)[1].release()
+        self._stages.release()
+        self._new_inputs()
         if self._panel is not None:
             self._panel.release()
         self._panel = None

@@ -1,5 +1,6 @@
-"""Rendering methods, one module each. A method turns the renderer's shared state
-(scene geometry, camera array, panel map, stage cache) into a panel or views.
+"""Rendering methods, one module each. A method turns its FrameInputs (which the Renderer
+builds: scene geometry, camera array, panel map, stage cache, the rig and the options) into
+a panel or views.
 
 To add one: subclass :class:`Method` (hrtgl/methods/base.py) in a new module, decorate it
 with :func:`register`, and import the module at the bottom of this file.

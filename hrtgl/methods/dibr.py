@@ -12,6 +12,7 @@ from ..stages.dense import DenseViews
 from ..stages.dibr_shade import DibrShading
 from ..stages.forward import ForwardViews
 from .base import Method, register
+from .hrt import HRT
 
 
 @register
@@ -23,42 +24,42 @@ class DIBR(Method):
 
     def references(self) -> ForwardViews:
         """The M reference views, shaded (colour array + the depth array the warp reads)."""
-        r = self.r
-        rig = r.rig
-        size = r.cams.ref_size   # references carry the guard band (cameras.guard_pixels)
-        return r.stage("dibr_references", (rig.refs, size),
-                       lambda: ForwardViews(r.ctx, r.programs, size, rig.refs, r.scene_defs))
+        f = self.inputs
+        rig = f.rig
+        size = f.cams.ref_size   # references carry the guard band (cameras.guard_pixels)
+        return f.stages.get("dibr_references", (rig.refs, size),
+                            lambda: ForwardViews(f.ctx, f.programs, size, rig.refs, f.scene_defs))
 
     def reference_cores(self) -> tuple[ForwardViews, object]:
         """The M reference views without the guard band, drawn exactly as ECVIR draws those
         cameras (the same view records and frustum), and the buffer of their view records."""
-        r = self.r
-        rig = r.rig
-        views = r.stage("dibr_reference_cores", (rig.refs, rig.view_size),
-                        lambda: ForwardViews(r.ctx, r.programs, rig.view_size, rig.refs, r.scene_defs))
-        records = r.stage("dibr_core_records", (rig.refs,), lambda: r.ctx.buffer(reserve=rig.refs * 80))
+        f = self.inputs
+        rig = f.rig
+        views = f.stages.get("dibr_reference_cores", (rig.refs, rig.view_size),
+                             lambda: ForwardViews(f.ctx, f.programs, rig.view_size, rig.refs, f.scene_defs))
+        records = f.stages.get("dibr_core_records", (rig.refs,), lambda: f.ctx.buffer(reserve=rig.refs * 80))
         return views, records
 
     def dense(self) -> DenseViews:
         # HRT's dense stage itself (same programs): identical warping, always with the row
         # fill (DIBR has no G-buffer to trace into) and without the free-space test (the
         # seed's colour-DIBR baseline)
-        return self.r.method_impl("hrt").dense("fill", free_space=False)
+        return HRT(self.inputs).dense("fill", free_space=False)
 
     def dense_stats(self) -> dict[str, int]:
         return self.dense().stats()
 
     def shading(self) -> DibrShading:
-        r = self.r
-        return r.stage("dibr_shading", (r.rig.refs, r.layout),
-                       lambda: DibrShading(r.ctx, r.programs, r.layout, r.rig.refs))
+        f = self.inputs
+        return f.stages.get("dibr_shading", (f.rig.refs, f.layout),
+                            lambda: DibrShading(f.ctx, f.programs, f.layout, f.rig.refs))
 
     def prepare(self, frame):
-        r = self.r
+        f = self.inputs
         refs = self.references()
-        with r.timer.stage("ref_shade"):
-            refs.render(r.geometry, r.scene, r.ref_buffer, frame)
-            if r.cams.guard:
+        with f.timer.stage("ref_shade"):
+            refs.render(f.geometry, f.scene, f.ref_buffer, frame)
+            if f.cams.guard:
                 # The guard band widens the reference's frustum, which moves every vertex by a
                 # rounding error in window coordinates: silhouettes and interpolants came out a
                 # pixel or an 8-bit level apart from ECVIR's view from the same camera (58.9 dB
@@ -66,27 +67,27 @@ class DIBR(Method):
                 # with ECVIR's frustum and copied over (colour and depth, so the warp stays
                 # consistent): DIBR's reference views are ECVIR's, bit for bit.
                 cores, records = self.reference_cores()
-                records.write(r.cams.view_records(r.rig.ref_views).tobytes())
-                cores.render(r.geometry, r.scene, records, frame)
+                records.write(f.cams.view_records(f.rig.ref_views).tobytes())
+                cores.render(f.geometry, f.scene, records, frame)
                 for src, dst in ((cores.colors.glo, refs.colors.glo), (cores.target.depth_glo, refs.target.depth_glo)):
-                    gl.copy_array_region(src, dst, r.cams.guard, r.rig.view_size, r.rig.refs)
-        self.dense().run(refs.target.depth_glo, r.cams, r.timer)
+                    gl.copy_array_region(src, dst, f.cams.guard, f.rig.view_size, f.rig.refs)
+        self.dense().run(refs.target.depth_glo, f.cams, f.timer)
 
     def render_panel(self, framebuffer):
         self.render_dense_panel(framebuffer, self.shading(), "warp_interleave", "warp_colors",
                                 self.references(), self.dense())
 
     def views(self):
-        r = self.r
-        with r.timer.stage("warp_views"):
-            return self.shading().render_views(r.scene, r.cams, self.references(), self.dense())
+        f = self.inputs
+        with f.timer.stage("warp_views"):
+            return self.shading().render_views(f.scene, f.cams, self.references(), self.dense())
 
     def reference_depths(self) -> dict:
         """The shaded references' depth of the last frame: depth_raw (M, H, W) reversed-Z
         window depth and z (M, H, W) view depth (inf where nothing was drawn), rows top-down."""
         from .. import gl
         from ..cameras import view_depth
-        cam = self.r.scene.camera
+        cam = self.inputs.scene.camera
         refs = self.references()
         raw = gl.read_depth_array(refs.target.depth_glo, refs.size, refs.views)[:, ::-1]
         return {"depth_raw": raw, "z": view_depth(raw, cam.near, cam.far)}

@@ -10,20 +10,20 @@ class ECVIR(Method):
     name = "ecvir"
 
     def forward(self) -> ForwardViews:
-        r = self.r
-        rig = r.rig
-        return r.stage("forward", (rig.views, rig.view_size),
-                       lambda: ForwardViews(r.ctx, r.programs, rig.view_size, rig.views, r.scene_defs))
+        f = self.inputs
+        rig = f.rig
+        return f.stages.get("forward", (rig.views, rig.view_size),
+                            lambda: ForwardViews(f.ctx, f.programs, rig.view_size, rig.views, f.scene_defs))
 
     def prepare(self, frame):
-        r = self.r
+        f = self.inputs
         fwd = self.forward()
-        with r.timer.stage("views"):
-            fwd.render(r.geometry, r.scene, r.view_buffer, frame)
+        with f.timer.stage("views"):
+            fwd.render(f.geometry, f.scene, f.view_buffer, frame)
 
     def render_panel(self, framebuffer):
         self.interleave(framebuffer, self.forward().colors)
 
     def views(self):
-        with self.r.timer.stage("readback"):
+        with self.inputs.timer.stage("readback"):
             return self.forward().read()

@@ -22,21 +22,21 @@ class HRT(Method):
 
     def trace_layers(self) -> int:
         """Attribute layers past the references for traced samples (0 without tracing)."""
-        r = self.r
-        if r.resolve != "trace":
+        f = self.inputs
+        if f.resolve != "trace":
             return 0
-        return trace_layers(r.rig.views, r.rig.view_size, r.cams.ref_size, r.rig.refs, max_layers=MAX_VIEWS)
+        return trace_layers(f.rig.views, f.rig.view_size, f.cams.ref_size, f.rig.refs, max_layers=MAX_VIEWS)
 
     def check(self) -> None:
-        GBuffers.check_size(self.r.cams.ref_size, self.r.rig.refs, self.trace_layers())
+        GBuffers.check_size(self.inputs.cams.ref_size, self.inputs.rig.refs, self.trace_layers())
 
     def gbuffers(self) -> GBuffers:
-        r = self.r
-        rig = r.rig
-        size = r.cams.ref_size
+        f = self.inputs
+        rig = f.rig
+        size = f.cams.ref_size
         extra = self.trace_layers()
-        return r.stage("gbuffers", (rig.refs, size, extra),
-                       lambda: GBuffers(r.ctx, r.programs, size, rig.refs, extra_layers=extra))
+        return f.stages.get("gbuffers", (rig.refs, size, extra),
+                            lambda: GBuffers(f.ctx, f.programs, size, rig.refs, extra_layers=extra))
 
     @staticmethod
     def _dense_name(resolve: str, free_space: bool) -> str:
@@ -45,70 +45,79 @@ class HRT(Method):
     def dense(self, resolve: str | None = None, free_space: bool | None = None) -> DenseViews:
         """The dense stage for ``resolve`` and ``free_space`` (default: the renderer's); DIBR's
         is the fill one without the free-space test."""
-        r = self.r
-        rig = r.rig
-        resolve = resolve or r.resolve
-        free_space = r.free_space if free_space is None else free_space
-        capacity = r.cams.ref_size[0] * r.cams.ref_size[1] * self.trace_layers() if resolve == "trace" else None
-        key = (rig.views, rig.refs, rig.view_size, r.layout, r.fill, r.warp_refs, free_space, capacity)
+        f = self.inputs
+        rig = f.rig
+        resolve = resolve or f.resolve
+        free_space = f.free_space if free_space is None else free_space
+        capacity = f.cams.ref_size[0] * f.cams.ref_size[1] * self.trace_layers() if resolve == "trace" else None
+        key = (rig.views, rig.refs, rig.view_size, f.layout, f.fill, f.warp_refs, free_space, capacity)
 
         def build():
-            trace_list = TraceList(r.ctx, capacity) if capacity else None
-            return DenseViews(r.ctx, r.programs, r.cams, r.layout, r.fill, r.warp_refs, free_space=free_space,
+            trace_list = TraceList(f.ctx, capacity) if capacity else None
+            return DenseViews(f.ctx, f.programs, f.cams, f.layout, f.fill, f.warp_refs, free_space=free_space,
                               trace_list=trace_list)
-        return r.stage(self._dense_name(resolve, free_space), key, build)
+        return f.stages.get(self._dense_name(resolve, free_space), key, build)
 
     def resolver(self) -> TraceResolve:
-        r = self.r
-        bvh = r.method_impl("brt").scene_bvh()   # the scene's BVHs, built once, shared with BRT
+        from .brt import BRT   # here, not at the top: REGISTRY's order is the import order in __init__
+        f = self.inputs
+        bvh = BRT(f).scene_bvh()   # the scene's BVHs, built once, shared with BRT
         dense = self.dense("trace")
-        return r.stage("resolve", (r.rig.refs, r.rig.ref_views, r.rig.view_size, r.layout, dense.trace_list.capacity),
-                       lambda: TraceResolve(r.ctx, r.programs, bvh, r.layout, r.cams,
-                                            dense.trace_list))
+        key = (f.rig.refs, f.rig.ref_views, f.rig.view_size, f.layout, dense.trace_list.capacity)
+        return f.stages.get("resolve", key,
+                            lambda: TraceResolve(f.ctx, f.programs, bvh, f.layout, f.cams, dense.trace_list))
 
     def shading(self) -> DeferredShading:
-        r = self.r
-        rig = r.rig
-        return r.stage("shading", (rig.refs, r.layout),
-                       lambda: DeferredShading(r.ctx, r.programs, r.layout, rig.refs, r.scene_defs))
+        f = self.inputs
+        rig = f.rig
+        return f.stages.get("shading", (rig.refs, f.layout),
+                            lambda: DeferredShading(f.ctx, f.programs, f.layout, rig.refs, f.scene_defs))
 
     def prepare(self, frame):
-        r = self.r
+        f = self.inputs
         gbuf = self.gbuffers()
-        with r.timer.stage("gbuffer"):
-            gbuf.render(r.geometry, r.ref_buffer, frame)
+        with f.timer.stage("gbuffer"):
+            gbuf.render(f.geometry, f.ref_buffer, frame)
         dense = self.dense()
         if dense.trace_list is not None:
             dense.trace_list.reset()
-        far_depth = r.geometry.farthest_depth(r.cams, frame) if dense.free_space else None
-        dense.run(gbuf.target.depth_glo, r.cams, r.timer, far_depth)
-        if r.resolve == "trace":
+        far_depth = f.geometry.farthest_depth(f.cams, frame) if dense.free_space else None
+        dense.run(gbuf.target.depth_glo, f.cams, f.timer, far_depth)
+        if f.resolve == "trace":
             resolver = self.resolver()
-            with r.timer.stage("edges"):
-                resolver.list_edges(gbuf, dense, r.cams)
-            with r.timer.stage("trace"):
-                resolver.run(gbuf, dense, r.cams, frame)
+            with f.timer.stage("edges"):
+                resolver.list_edges(gbuf, dense, f.cams)
+            with f.timer.stage("trace"):
+                resolver.run(gbuf, dense, f.cams, frame)
 
     def dense_stats(self) -> dict[str, int]:
         """Pixels of the last frame no reference reached ('holes'), none could fill
         ('unfilled'), and with --resolve trace the pixels traced ('traced') and those past
         the trace list's capacity that were filled instead ('untraced'); over all views."""
-        r = self.r
-        name = self._dense_name(r.resolve, r.free_space)
-        if name not in r._stages:
+        f = self.inputs
+        name = self._dense_name(f.resolve, f.free_space)
+        if name not in f.stages:
             raise HrtglError("no HRT frame has been rendered yet")
         stats = self.dense().stats()
-        if r.resolve == "trace":
+        if f.resolve == "trace":
             stats.update(TraceResolve.stats(self.dense()))
         return stats
 
+    def read_gbuffers(self) -> dict:
+        """Decoded reference G-buffers of the last frame (see GBuffers.read)."""
+        f = self.inputs
+        if "gbuffers" not in f.stages:
+            raise HrtglError("no HRT frame has been rendered yet")
+        cam = f.scene.camera
+        return f.stages.built("gbuffers").read(cam.near, cam.far, f.geometry.material_records)
+
     def render_panel(self, framebuffer):
-        r = self.r
+        f = self.inputs
         self.render_dense_panel(framebuffer, self.shading(), "shade_interleave", "shade",
-                                r.view_buffer, self.gbuffers(), self.dense(), r.geometry.material_buffer)
+                                f.view_buffer, self.gbuffers(), self.dense(), f.geometry.material_buffer)
 
     def views(self):
-        r = self.r
-        with r.timer.stage("shade_views"):
-            return self.shading().render_views(r.scene, r.cams, r.view_buffer, self.gbuffers(), self.dense(),
-                                               r.geometry.material_buffer)
+        f = self.inputs
+        with f.timer.stage("shade_views"):
+            return self.shading().render_views(f.scene, f.cams, f.view_buffer, self.gbuffers(), self.dense(),
+                                               f.geometry.material_buffer)
