@@ -112,3 +112,34 @@ def test_reference_indices_and_ranks():
     for v in range(16):
         order = sorted(range(4), key=lambda i: (abs(refs[i] - v), i))
         assert [ranks[v, i] for i in order] == [0, 1, 2, 3]
+
+
+def test_rig_checked_once_against_camera_and_lens(ctx, knot, small_display, monkeypatch):
+    """resolve_rig checks the near plane and the lens as it makes the rig; a Renderer given
+    that rig checks neither again, a rig made without them it checks once."""
+    from hrtgl import Renderer, resolve_rig
+    from hrtgl import rig as rig_module
+    from hrtgl.viewmap import Display
+    calls = {"near": 0, "lens": 0}
+    check_near, check_views = rig_module.check_zero_parallax, Display.check_views
+
+    def near(*args):
+        calls["near"] += 1
+        return check_near(*args)
+
+    def lens(self, n):
+        calls["lens"] += 1
+        return check_views(self, n)
+    monkeypatch.setattr(rig_module, "check_zero_parallax", near)
+    monkeypatch.setattr(Display, "check_views", lens)
+    rig = resolve_rig(knot, small_display, views=4, view_size=(64, 48))
+    assert calls == {"near": 1, "lens": 1}
+    with Renderer(knot, small_display, rig, ctx=ctx) as r:
+        assert calls == {"near": 1, "lens": 1} and r.rig is rig
+        calls.update(near=0, lens=0)
+        bare = rig_module.Rig(views=4, refs=2, zero_parallax=rig.zero_parallax, spacing=rig.spacing,
+                              viewing_angle=rig.viewing_angle, view_size=(64, 48))
+        r.set_rig(bare)
+        assert calls == {"near": 2, "lens": 1}   # made (near unknown: > 0), then met with the camera
+        r.set_camera(knot.camera)                 # the same near plane and display: nothing again
+        assert calls == {"near": 2, "lens": 1}

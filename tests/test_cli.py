@@ -84,3 +84,15 @@ def test_installed_package_is_complete():
     found = {".".join(p.relative_to(ROOT).parts[:-1]) for p in (ROOT / "hrtgl").rglob("__init__.py")}
     assert found <= listed, found - listed
     assert "hrtgl._glsl" in listed and cfg["options"]["package_dir"].split() == ["hrtgl._glsl", "=", "glsl"]
+
+
+def test_render_and_batch_take_the_same_options():
+    """render and batch share their options (commands/common.py: add_batch_args); only the
+    frame range's form, batch's scheduling and nothing else differ."""
+    from hrtgl.cli import build_parser
+    sub = next(a for a in build_parser()._actions if a.dest == "command").choices
+
+    def options(name):
+        return {s for a in sub[name]._actions for s in a.option_strings}
+    assert options("batch") - options("render") == {"--scheduler", "--workers"}
+    assert options("render") - options("batch") == set()
