@@ -50,6 +50,13 @@ uint front_within(ivec3 g, int step, uint key) {
     return EMPTY_KEY;
 }
 
+// The neighbour in the target row is another surface: a depth step between two dense
+// pixels (traced neighbours, whose sample is exact, do not count).
+bool step_to(uint key, uint neighbour) {
+    return neighbour != EMPTY_KEY && key_x(neighbour) != X_MASK
+        && (in_front(neighbour, key) || behind(neighbour, key));
+}
+
 void main() {
     ivec3 g = ivec3(gl_GlobalInvocationID);
     if (g.x >= VIEW_W) return;
@@ -82,6 +89,13 @@ void main() {
     // (its disocclusion): the other saw this part of the surface from farther off, where
     // its silhouette runs elsewhere; whether this pixel's centre still meets it, the trace tells
     if (ref != int(ref_of_rank[g.z * N_REFS]) && (left == EMPTY_KEY || right == EMPTY_KEY)) {
+        list_for_trace(g.x, g.y, g.z);
+        return;
+    }
+    // a depth step in the target row: the silhouette between the two pixels lies where the
+    // references saw it, moved by the warp, whose sub-pixel error at an edge (and, between
+    // two references, their different silhouettes) can put either pixel on the wrong side
+    if (step_to(key, left) || step_to(key, right)) {
         list_for_trace(g.x, g.y, g.z);
         return;
     }

@@ -24,13 +24,15 @@ import math
 import numpy as np
 
 from .. import gl
-from ..rig import MAX_VIEWS
+from ..rig import MAX_TEXTURE_BYTES, MAX_VIEWS
 from .dense import same_surface_bins
+from .gbuffer import BYTES_PER_TEXEL
 from .common import (ATTRIBUTE_IMAGE, CRACK_SURFACE, KEY_IMAGE, LINK_IMAGE, REF_OF_RANK_BUFFER, RESOLVE_WG, SAME_SURFACE, TRACE_LIST_BUFFER,
                      UNIT_REF_ATTRIBUTES, UNIT_REF_DEPTH, barrier, defines, set_camera, set_uniform)
 
 LIST_HEADER = 16   # uvec4: workgroups x, y, z of resolve.comp, pixels listed
-TRACE_SHARE = 0.15  # room for tracing this share of all dense pixels ...
+TRACE_SHARE = 0.30  # room for tracing this share of all dense pixels (deep at 100x512x384 lists 22 %) ...
+TRACE_SHARE_MIN = 0.15  # ... or, where that would pass the texture limit, as much as fits, down to this
 TRACE_FLOOR = 1 << 22  # ... or for this many (every pixel of a smaller rig: no overflow there)
 EDGES_WG = 64
 SAME_CENTRE = 1e-3  # pixels: a dense pixel's centre this close to its sample's is that sample (edges.comp)
@@ -41,10 +43,17 @@ SANDWICH_REACH = 4  # pixels either side edges.comp looks for one surface in fro
 def trace_layers(views: int, view_size, ref_size, refs: int, max_layers: int = MAX_VIEWS) -> int:
     """Attribute layers (each of the reference size) for the traced samples: room for
     TRACE_SHARE of the N x W x H pixels, at least TRACE_FLOOR of them (all of a rig that
-    has fewer), within the texture-array layer limit."""
+    has fewer), within the texture-array layer limit; where that passes the texture's
+    byte limit, as many layers as fit, but never fewer than TRACE_SHARE_MIN's share
+    (GBuffers.check_size then says the rig is too large)."""
     pixels = views * view_size[0] * view_size[1]
-    room = min(pixels, max(math.ceil(TRACE_SHARE * pixels), TRACE_FLOOR))
-    return max(1, min(math.ceil(room / (ref_size[0] * ref_size[1])), max_layers - refs))
+    per_layer = ref_size[0] * ref_size[1]
+
+    def layers(share):
+        room = min(pixels, max(math.ceil(share * pixels), TRACE_FLOOR))
+        return max(1, min(math.ceil(room / per_layer), max_layers - refs))
+    fit = MAX_TEXTURE_BYTES // (per_layer * BYTES_PER_TEXEL) - refs
+    return max(min(layers(TRACE_SHARE), fit), layers(TRACE_SHARE_MIN))
 
 
 class TraceList:
