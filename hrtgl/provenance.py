@@ -39,6 +39,9 @@ def source_state() -> dict:
     if commit is None and os.environ.get("HRTGL_BENCH_COMMIT"):
         # a run from an exported tree (git archive) of that commit: clean by construction
         return {"commit": os.environ["HRTGL_BENCH_COMMIT"], "dirty": False}
+    if commit and not (PACKAGE.parent / ".git").exists():
+        # an installed package: tools/setup marked the commit when the sources had changes
+        return {"commit": commit, "dirty": commit.endswith("+uncommitted")}
     if commit:
         try:
             out = subprocess.run(["git", "-C", str(PACKAGE.parent), "status", "--porcelain", "--", "hrtgl", "glsl"],
