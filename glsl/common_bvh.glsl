@@ -15,6 +15,7 @@ struct Node {
 struct Group {             // objects that move together (hrtgl/stages/trace.py: motion_groups)
     mat4 to_group;        // world -> the group's space (its triangles' model matrices applied)
     mat4 normal_matrix;   // group normal -> world normal (upper 3x3)
+    mat4 from_group;      // group -> world
     ivec4 info;           // x: root node, y: 1 if the transform mirrors (det < 0)
 };
 // Measured on llvmpipe, where a divergent storage-buffer load is a per-lane loop: RGBA32F
@@ -64,13 +65,94 @@ vec4 triangle_plane_hit(int slot, vec3 o, vec3 d) {
     return vec4(dot(tv, pv) * inv_det, dot(d, qv) * inv_det, dot(e2, qv) * inv_det, det);
 }
 
+// A view's pixel-centre ray (trace_pixel) covers what the rasterizer would: every triangle
+// the ray meets within TIE_NEAR (barycentric) of it is projected into the view and tested
+// there, near an edge with its corners snapped to the rasterizer's 1/SUBPIXEL-pixel grid,
+// edge functions at the pixel centre in double precision (exact for those integers), and a
+// centre on an edge covered only by a left edge (the triangle lies to its right) or a
+// horizontal edge with the triangle above it (FLAT_EDGE_COVERS_ABOVE, window y up; measured
+// on llvmpipe, tests/test_raster_rule.py). Without this a ray through a centre on an edge
+// meets both triangles or neither, and near an edge (a sliver seen edge-on, a wall's edge
+// in a symmetric rig) the ray and the snapped edge disagree: one column of wall where the
+// rasterizer shows what lies behind.
+bool tie_rule = false;
+int tie_view;
+vec2 tie_centre;      // window coordinates of the pixel centre
+vec2 tie_size;        // the view's size in pixels
+
+vec2 view_window(vec3 p_world, out bool in_front) {
+    vec3 rel = p_world - view_eye(tie_view);
+    float z = dot(rel, cam_forward);
+    in_front = z > 0.5 * near_plane;
+    vec2 zpp = vec2(dot(rel, cam_right), dot(rel, cam_up)) * (zero_parallax / z);
+    zpp.x += view_offset(tie_view);
+    return (zpp + zpp_half) / (2.0 * zpp_half) * tie_size;
+}
+
+bool top_left(dvec2 e) {   // edge direction of a counter-clockwise triangle (interior on its left)
+#if FLAT_EDGE_COVERS_ABOVE
+    return e.y < 0.0lf || (e.y == 0.0lf && e.x > 0.0lf);
+#else
+    return e.y < 0.0lf || (e.y == 0.0lf && e.x < 0.0lf);
+#endif
+}
+
+// The rasterizer's test on the corners snapped to its grid (exact in double precision).
+bool snapped_covers(vec2 w0, vec2 w1, vec2 w2) {
+    dvec2 p0 = round(dvec2(w0) * double(SUBPIXEL));
+    dvec2 p1 = round(dvec2(w1) * double(SUBPIXEL));
+    dvec2 p2 = round(dvec2(w2) * double(SUBPIXEL));
+    double area = (p1.x - p0.x) * (p2.y - p0.y) - (p1.y - p0.y) * (p2.x - p0.x);
+    if (area == 0.0lf) return false;                  // no area once snapped: not drawn
+    if (area < 0.0lf) {
+        dvec2 t = p1;
+        p1 = p2;
+        p2 = t;
+    }
+    dvec2 c = dvec2(tie_centre) * double(SUBPIXEL);
+    dvec2 a[3] = dvec2[3](p0, p1, p2);
+    for (int i = 0; i < 3; ++i) {
+        dvec2 pa = a[i], e = a[(i + 1) % 3] - pa;
+        double f = e.x * (c.y - pa.y) - e.y * (c.x - pa.x);
+        if (f < 0.0lf || (f == 0.0lf && !top_left(e))) return false;
+    }
+    return true;
+}
+
+// Does the rasterizer cover the pixel centre with triangle slot? Where an edge passes within
+// TIE_MARGIN pixels of the centre in window coordinates (snapping may move it across), the
+// snapped test decides; elsewhere the ray's own barycentric test (which agrees with the
+// rasterizer better than the window coordinates do on slivers seen edge-on, measured on the city).
+bool raster_covers(int slot, int group, float u, float v) {
+    mat4 to_world = groups[group].from_group;
+    vec3 v0 = triangle(3 * slot).xyz;
+    bool f0, f1, f2;
+    vec2 w0 = view_window((to_world * vec4(v0, 1.0)).xyz, f0);
+    vec2 w1 = view_window((to_world * vec4(v0 + triangle(3 * slot + 1).xyz, 1.0)).xyz, f1);
+    vec2 w2 = view_window((to_world * vec4(v0 + triangle(3 * slot + 2).xyz, 1.0)).xyz, f2);
+    if (!(f0 && f1 && f2)) return u >= -BARY_SLACK && v >= -BARY_SLACK && u + v <= 1.0 + BARY_SLACK;   // clipped: the ray's test
+    float area = (w1.x - w0.x) * (w2.y - w0.y) - (w1.y - w0.y) * (w2.x - w0.x);
+    float orient = area < 0.0 ? -1.0 : 1.0;
+    vec2 a[3] = vec2[3](w0, w1, w2);
+    float nearest = 3.0e38;   // signed distance (pixels) to the nearest edge, > 0 inside
+    for (int i = 0; i < 3; ++i) {
+        vec2 e = a[(i + 1) % 3] - a[i];
+        float len = length(e);
+        float f = orient * (e.x * (tie_centre.y - a[i].y) - e.y * (tie_centre.x - a[i].x));
+        nearest = min(nearest, len > 0.0 ? f / len : 0.0);
+    }
+    if (abs(nearest) > TIE_MARGIN) return u >= -BARY_SLACK && v >= -BARY_SLACK && u + v <= 1.0 + BARY_SLACK;
+    return snapped_covers(w0, w1, w2);
+}
+
 // Both sides; the barycentric bounds get a relative slack so that rays through a shared
 // edge cannot fall between its two triangles.
 void hit_triangle(int slot, vec3 o, vec3 d, bool mirrored, int group, inout Hit hit) {
     vec4 p = triangle_plane_hit(slot, o, d);
     float u = p.x, v = p.y, t = p.z, det = p.w;
-    if (det != 0.0 && u >= -BARY_SLACK && v >= -BARY_SLACK && u + v <= 1.0 + BARY_SLACK
-            && t >= near_plane && t < hit.t) {
+    float slack = tie_rule ? TIE_NEAR : BARY_SLACK;
+    if (det != 0.0 && u >= -slack && v >= -slack && u + v <= 1.0 + slack
+            && t >= near_plane && t < hit.t && (!tie_rule || raster_covers(slot, group, u, v))) {
         hit.t = t;
         hit.tri = slot;
         hit.group = group;
@@ -136,6 +218,18 @@ Hit trace(vec3 o, vec3 d) {
     hit.uv = vec2(0.0);
     hit.front = true;
     for (int i = 0; i < GROUP_COUNT; ++i) trace_group(i, o, d, hit);
+    return hit;
+}
+
+// The ray of view n's pixel centre (window coordinates; size: the view's), d (view depth 1
+// at t = 1): covering what the rasterizer would (raster_covers).
+Hit trace_pixel(vec3 o, vec3 d, int n, vec2 centre, vec2 size) {
+    tie_rule = true;
+    tie_view = n;
+    tie_centre = centre;
+    tie_size = size;
+    Hit hit = trace(o, d);
+    tie_rule = false;
     return hit;
 }
 

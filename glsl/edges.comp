@@ -26,7 +26,6 @@ layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 
 layout(r32ui, binding = KEY_IMAGE) uniform coherent uimage2DArray dense_keys;
 layout(r32ui, binding = LINK_IMAGE) uniform coherent uimage2DArray dense_links;
-layout(std430, binding = REF_OF_RANK_BUFFER) readonly buffer RefOfRank { uint ref_of_rank[]; };  // [view * N_REFS + rank]
 #include "common_trace_list.glsl"
 
 uniform sampler2DArray ref_depth;
@@ -85,10 +84,12 @@ void main() {
         list_for_trace(g.x, g.y, g.z);
         return;
     }
-    // a sample of another reference than the nearest, at the rim of a hole the nearest left
-    // (its disocclusion): the other saw this part of the surface from farther off, where
-    // its silhouette runs elsewhere; whether this pixel's centre still meets it, the trace tells
-    if (ref != int(ref_of_rank[g.z * N_REFS]) && (left == EMPTY_KEY || right == EMPTY_KEY)) {
+    // a sample at the rim of a listed hole: what the hole holds, no reference saw, and it
+    // may be in front (a thin pole that only the target sees, with the wall showing through
+    // between its traced pixels); and a sample of another reference than the nearest, at the
+    // rim of the nearest one's disocclusion, saw this surface from farther off, where its
+    // silhouette runs elsewhere: whether this pixel's centre still meets it, the trace tells
+    if (left == EMPTY_KEY || right == EMPTY_KEY) {
         list_for_trace(g.x, g.y, g.z);
         return;
     }

@@ -27,7 +27,7 @@ from .. import gl
 from ..rig import MAX_TEXTURE_BYTES, MAX_VIEWS
 from .dense import same_surface_bins
 from .gbuffer import BYTES_PER_TEXEL
-from .common import (ATTRIBUTE_IMAGE, CRACK_SURFACE, KEY_IMAGE, LINK_IMAGE, REF_OF_RANK_BUFFER, RESOLVE_WG, SAME_SURFACE, TRACE_LIST_BUFFER,
+from .common import (ATTRIBUTE_IMAGE, CRACK_SURFACE, KEY_IMAGE, LINK_IMAGE, RESOLVE_WG, SAME_SURFACE, TRACE_LIST_BUFFER,
                      UNIT_REF_ATTRIBUTES, UNIT_REF_DEPTH, barrier, defines, set_camera, set_uniform)
 
 LIST_HEADER = 16   # uvec4: workgroups x, y, z of resolve.comp, pixels listed
@@ -115,7 +115,6 @@ class TraceResolve:
         dense.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
         dense.links.bind_to_image(LINK_IMAGE, read=True, write=True)
         dense.trace_list.bind()
-        dense.ref_of_rank_buffer.bind_to_storage_buffer(REF_OF_RANK_BUFFER)
         barrier(self.ctx, "image", "storage")
         self.edges.run(math.ceil(w / EDGES_WG), h, cams.rig.views)
 

@@ -29,9 +29,13 @@ MODES = {"panel": 0, "views": 1, "rays": 2}
 TRACE_WG = (8, 8)             # a tile of pixels: neighbouring rays walk the same nodes
 RAYS_WG = 64
 BARY_SLACK = 1e-6             # barycentric slack that closes the cracks of shared edges
+TIE_NEAR = 0.02               # barycentric: a ray this near an edge (inside or out) is decided as the rasterizer would
+SUBPIXEL = 256                # the rasterizer's vertex grid, steps per pixel (llvmpipe: 8 bits)
+TIE_MARGIN = 1.0 / 512.0      # pixels: an edge this near a pixel centre (half the snapping grid) is tested on the snapped grid
+FLAT_EDGE_COVERS_ABOVE = 1    # its tie rule (window y up): a horizontal edge covers a centre on it when the triangle lies above
 BOX_PAD = 1e-6                # node boxes grow by this times the mesh's largest coordinate
 CHUNK = 1 << 20               # invocations per dispatch (a GPU watchdog never sees a minutes-long one)
-GROUP_FLOATS = 36             # std430 Group: 2 mat4, ivec4
+GROUP_FLOATS = 52             # std430 Group: 3 mat4, ivec4
 
 
 def motion_groups(scene) -> list[list[int]]:
@@ -134,7 +138,9 @@ class SceneBVH:
                 "BRT_HIT_BUFFER": BRT_HIT_BUFFER, "BRT_IMAGE": BRT_IMAGE,
                 "BRT_PANEL": MODES["panel"], "BRT_VIEWS": MODES["views"], "BRT_RAYS": MODES["rays"],
                 "BVH_MAX_LEAF": bvh_mod.MAX_LEAF, "STACK_DEPTH": max(1, self.depth),
-                "GROUP_COUNT": len(self.groups), "BARY_SLACK": float(BARY_SLACK)}
+                "GROUP_COUNT": len(self.groups), "BARY_SLACK": float(BARY_SLACK),
+                "TIE_NEAR": float(TIE_NEAR),
+                "SUBPIXEL": SUBPIXEL, "TIE_MARGIN": float(TIE_MARGIN), "FLAT_EDGE_COVERS_ABOVE": FLAT_EDGE_COVERS_ABOVE}
 
     def group_matrix(self, group: list[int], frame: int) -> np.ndarray:
         """The transform a group's (model-transformed) triangles get at a frame."""
@@ -155,8 +161,9 @@ class SceneBVH:
             normal[:3, :3] = np.linalg.inv(g[:3, :3]).T
             out[k, 0:16] = np.linalg.inv(g).T.ravel()      # column-major
             out[k, 16:32] = normal.T.ravel()
+            out[k, 32:48] = g.T.ravel()                     # group -> world (raster_covers)
             info = np.array([self.roots[k], int(np.linalg.det(g[:3, :3]) < 0), 0, 0], dtype=np.int32)
-            out[k, 32:36] = info.view(np.float32)
+            out[k, 48:52] = info.view(np.float32)
         return out
 
     def set_frame(self, frame: int) -> None:
