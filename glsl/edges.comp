@@ -14,7 +14,9 @@
 // never their mix. And a sample with a surface in front of it on both sides within
 // SANDWICH_REACH pixels, one surface (CRACK_SURFACE): the target may see that surface
 // across (a gap in it that two references fill from different sides with what lies
-// behind), or a real gap: the trace tells which.
+// behind), or a real gap: the trace tells which. And, cheapest first, a sample beside a
+// listed hole, and either pixel of a depth step in the target row (below, where they are
+// tested).
 // Rows map onto rows (horizontal parallax), so only steps along the row matter. One
 // invocation per pixel; it reads the keys as the hole fill left them (listing writes
 // nothing into the dense views).
