@@ -111,6 +111,12 @@ def test_readme_block(quick, tmp_path):
     text = readme.read_text()
     assert "old" not in text and "**Table 3" in text and "](docs/bench/table3.png)" in text
     assert text.endswith(f"{bench.README_END}\n\n## Next\n")
+    # the README's block is the headline: Table 3, Fig. 10, the crossover, one chart, and a link
+    head = bench.tables_markdown(data, done["summary"], "docs/bench", headline=True)
+    assert "**Table 3" in head and "**Fig. 10" in head and "**Fig. 14 (d)" in head
+    assert "**Table 4" not in head and "**Fig. 12" not in head and "| triangles | HRT (ms) |" not in head
+    assert head.count("![") == 1 and "](docs/bench/speed-accuracy.png)" in head
+    assert f"](docs/bench/{bench.TABLES})" in head and len(head.splitlines()) < len(text.splitlines())
     readme.write_text("no markers\n")
     with pytest.raises(HrtglError, match="bench:begin"):
         bench.update_readme(readme, "x")

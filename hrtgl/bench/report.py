@@ -39,8 +39,10 @@ def _psnr_rows(rows, first: str, align: str, cell) -> list[str]:
                for r in rows])
 
 
-def tables_markdown(data: dict, summary: dict, chart_dir: str = ".") -> str:
-    """Markdown of every summarized sweep (the README's generated block)."""
+def tables_markdown(data: dict, summary: dict, chart_dir: str = ".", headline: bool = False) -> str:
+    """Markdown of every summarized sweep (tables.md); ``headline``: only Table 3, Fig. 10,
+    the crossover, the dense-stage ratio and the speed-accuracy chart, with a link to the
+    rest (the README's generated block)."""
     L = [f"Measured on **{machine_line(data)}** (median of the timed frames after one "
          "warm-up frame; `ctx.finish()` around every stage; the machine is shared, so expect noise)."]
     records = data.get("records", {})
@@ -58,7 +60,7 @@ def tables_markdown(data: dict, summary: dict, chart_dir: str = ".") -> str:
             L.append(f"| {r['scene']} | {r.get('triangles', 0):,} | "
                      + " | ".join(_ms(r.get(f"{m}_ms")) for m in methods)
                      + f" | {'—' if sp is None else f'{sp:.2f}x'}{'' if r['same_run'] else ' (runs differ)'} |")
-    if "table4" in summary:
+    if "table4" in summary and not headline:
         rows = summary["table4"]
         stages = [k for k in TABLE4_STAGES if any(k in r for r in rows)]
         L += ["", f"**Table 4, HRT stages (ms)**, and the dense stage ({' + '.join(k for k in DENSE_STAGES if k in stages)}) "
@@ -73,11 +75,11 @@ def tables_markdown(data: dict, summary: dict, chart_dir: str = ".") -> str:
     if "fig10" in summary:
         L += ["", "**Fig. 10, PSNR against ECVIR (dB)**, mean over the new (non-reference) views, same rig "
               "as Table 3:", ""] + _psnr_rows(summary["fig10"], "scene", "|---|", lambda r: r["scene"])
-    if "fig13" in summary:
+    if "fig13" in summary and not headline:
         L += ["", "**Fig. 13, PSNR against ECVIR vs shininess (dB)** (new views), one sphere "
               "(`spheres.toml`'s material, radius 1.6) over a diffuse floor:", ""] + \
              _psnr_rows(summary["fig13"], "shininess", "|---:|", lambda r: f"{r['shininess']:g}")
-    if "fig12" in summary:
+    if "fig12" in summary and not headline:
         L += ["", "**Fig. 12, HRT PSNR (new views) and frame time vs reference count**:", "",
               "| refs | PSNR (dB) | frame (ms) |", "|---:|---:|---:|"]
         for r in summary["fig12"]:
@@ -91,20 +93,25 @@ def tables_markdown(data: dict, summary: dict, chart_dir: str = ".") -> str:
             how = f"HRT is faster than ECVIR at every measured count (from {c['triangles']:,})"
         else:
             how = "HRT was not faster than ECVIR at any measured count"
-        L += ["", f"**Fig. 14 (d), frame time vs triangles** (the city with 1..N blocks over one footprint): {how}.",
-              "", "| triangles | HRT (ms) | ECVIR (ms) | speedup |", "|---:|---:|---:|---:|"]
-        for r in summary["fig14-triangles"]:
-            L.append(f"| {r['triangles']:,} | {_ms(r['hrt_ms'])} | {_ms(r['ecvir_ms'])} | {r['speedup']:.2f}x |")
+        L += ["", f"**Fig. 14 (d), frame time vs triangles** (the city with 1..N blocks over one footprint): {how}."]
+        if not headline:
+            L += ["", "| triangles | HRT (ms) | ECVIR (ms) | speedup |", "|---:|---:|---:|---:|"]
+            for r in summary["fig14-triangles"]:
+                L.append(f"| {r['triangles']:,} | {_ms(r['hrt_ms'])} | {_ms(r['ecvir_ms'])} | {r['speedup']:.2f}x |")
     if "dense_floor_ratio" in summary:
         d = summary["dense_floor_ratio"]
         base = "" if d["base_rig"] is None else f"{d['base_rig']:.0f}x at the Table 3 rig, "
         L += ["", f"Dense stage / write-only floor: {base}median {d['median_all']:.0f}x over all HRT and DIBR "
                   "measurements."]
     charts = [c for c in CHARTS if c[0] in summary or c[0] == "speed-accuracy"]
+    if headline:
+        charts = [c for c in charts if c[0] == "speed-accuracy"]
     if records:
         L += [""]
         for name, title in charts:
             L.append(f"![{title}]({chart_dir}/{name}.png)")
+    if headline:
+        L += ["", f"Table 4 (HRT's stages), Figs. 12-14 and every chart: [{TABLES}]({chart_dir}/{TABLES})."]
     return "\n".join(L) + "\n"
 
 
@@ -117,7 +124,8 @@ def write_outputs(data: dict, out: Path, readme: Path | None = None) -> dict:
     charts = draw_charts(data, out)
     atomic_write_bytes(out / TABLES, tables_markdown(data, summary).encode())
     if readme is not None:
-        update_readme(Path(readme), tables_markdown(data, summary, os.path.relpath(out, Path(readme).parent)))
+        update_readme(Path(readme), tables_markdown(data, summary, os.path.relpath(out, Path(readme).parent),
+                                                    headline=True))
     return {"summary": summary, "charts": [str(p) for p in charts], "tables": str(out / TABLES)}
 
 
