@@ -74,8 +74,14 @@ def speed_accuracy_panel(ax, recs: list[dict], title: str) -> None:
         ys = [top if r["method"] == "ecvir" else r["psnr_mean"] for r in front]
         ax.step(xs, ys, where="post", color="k", lw=0.8)
     ax.set_xscale("log")
+    # a panel spans less than a decade: label only the decades and a few plain seconds
+    # (matplotlib's minor labels, 2x10^3 3x10^3 ..., ran into each other)
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+    ax.xaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v / 1000:g} s"))
+    ax.xaxis.set_minor_formatter(NullFormatter())
     ax.set_title(title, fontsize=9)
-    ax.set_xlabel("frame time (ms, log)", fontsize=7)
+    ax.set_xlabel("frame time (log)", fontsize=7)
     ax.set_ylabel("PSNR, new views (dB)", fontsize=7)
     ax.tick_params(labelsize=6)
     ax.grid(True, which="both", alpha=0.3)
