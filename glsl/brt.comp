@@ -30,12 +30,11 @@ vec3 shade_pixel(int n, ivec2 px) {
     // direction to the pixel centre's point at view depth 1: t is the view depth
     vec2 centre = vec2(px) + 0.5;
     vec3 d = view_point(vec3(0.0), n, centre, vec2(view_size), 1.0);
-    vec3 d_right = view_point(vec3(0.0), n, centre + vec2(1.0, 0.0), vec2(view_size), 1.0);
-    vec3 d_up = view_point(vec3(0.0), n, centre + vec2(0.0, 1.0), vec2(view_size), 1.0);
     Hit hit = trace_pixel(eye, d, n, centre, vec2(view_size));
     if (hit.tri < 0) return background;
     int m = hit_material(hit);
-    vec3 tex = hit_texture_color(hit, m, eye, d, d_right, d_up).rgb;
+    vec3 tex = hit_texture_color(hit, m, eye, d, view_point(vec3(0.0), n, centre + vec2(1.0, 0.0), vec2(view_size), 1.0),
+                                 view_point(vec3(0.0), n, centre + vec2(0.0, 1.0), vec2(view_size), 1.0)).rgb;
     return blinn_phong(eye + d * hit.t, hit_normal(hit), eye, materials[m].diffuse.rgb * tex,
                        materials[m].specular.rgb, materials[m].specular.a);
 }

@@ -6,7 +6,7 @@
 // space by the inverse group transform, without normalizing, so the ray parameter t is
 // the same in every group and, for camera rays whose direction has a forward component
 // of 1, it is the view depth: hits are kept in [near, far] like the rasterizer's clipping.
-// Needs common_camera.glsl (near_plane, far_plane).
+// Needs common_camera.glsl (near_plane, far_plane, view_window).
 
 struct Node {
     vec4 lo;    // xyz: bounds; w: first child (inner) or first triangle (leaf), int bits
@@ -80,13 +80,9 @@ int tie_view;
 vec2 tie_centre;      // window coordinates of the pixel centre
 vec2 tie_size;        // the view's size in pixels
 
-vec2 view_window(vec3 p_world, out bool in_front) {
-    vec3 rel = p_world - view_eye(tie_view);
-    float z = dot(rel, cam_forward);
-    in_front = z > 0.5 * near_plane;
-    vec2 zpp = vec2(dot(rel, cam_right), dot(rel, cam_up)) * (zero_parallax / z);
-    zpp.x += view_offset(tie_view);
-    return (zpp + zpp_half) / (2.0 * zpp_half) * tie_size;
+// Barycentric weights u, v (of vertices 1 and 2) inside the triangle, up to slack.
+bool inside_by(float u, float v, float slack) {
+    return u >= -slack && v >= -slack && u + v <= 1.0 + slack;
 }
 
 bool top_left(dvec2 e) {   // edge direction of a counter-clockwise triangle (interior on its left)
@@ -127,10 +123,10 @@ bool raster_covers(int slot, int group, float u, float v) {
     mat4 to_world = groups[group].from_group;
     vec3 v0 = triangle(3 * slot).xyz;
     bool f0, f1, f2;
-    vec2 w0 = view_window((to_world * vec4(v0, 1.0)).xyz, f0);
-    vec2 w1 = view_window((to_world * vec4(v0 + triangle(3 * slot + 1).xyz, 1.0)).xyz, f1);
-    vec2 w2 = view_window((to_world * vec4(v0 + triangle(3 * slot + 2).xyz, 1.0)).xyz, f2);
-    if (!(f0 && f1 && f2)) return u >= -BARY_SLACK && v >= -BARY_SLACK && u + v <= 1.0 + BARY_SLACK;   // clipped: the ray's test
+    vec2 w0 = view_window(tie_view, (to_world * vec4(v0, 1.0)).xyz, tie_size, f0);
+    vec2 w1 = view_window(tie_view, (to_world * vec4(v0 + triangle(3 * slot + 1).xyz, 1.0)).xyz, tie_size, f1);
+    vec2 w2 = view_window(tie_view, (to_world * vec4(v0 + triangle(3 * slot + 2).xyz, 1.0)).xyz, tie_size, f2);
+    if (!(f0 && f1 && f2)) return inside_by(u, v, BARY_SLACK);   // clipped: the ray's test
     float area = (w1.x - w0.x) * (w2.y - w0.y) - (w1.y - w0.y) * (w2.x - w0.x);
     float orient = area < 0.0 ? -1.0 : 1.0;
     vec2 a[3] = vec2[3](w0, w1, w2);
@@ -141,7 +137,7 @@ bool raster_covers(int slot, int group, float u, float v) {
         float f = orient * (e.x * (tie_centre.y - a[i].y) - e.y * (tie_centre.x - a[i].x));
         nearest = min(nearest, len > 0.0 ? f / len : 0.0);
     }
-    if (abs(nearest) > TIE_MARGIN) return u >= -BARY_SLACK && v >= -BARY_SLACK && u + v <= 1.0 + BARY_SLACK;
+    if (abs(nearest) > TIE_MARGIN) return inside_by(u, v, BARY_SLACK);
     return snapped_covers(w0, w1, w2);
 }
 
@@ -150,8 +146,7 @@ bool raster_covers(int slot, int group, float u, float v) {
 void hit_triangle(int slot, vec3 o, vec3 d, bool mirrored, int group, inout Hit hit) {
     vec4 p = triangle_plane_hit(slot, o, d);
     float u = p.x, v = p.y, t = p.z, det = p.w;
-    float slack = tie_rule ? TIE_NEAR : BARY_SLACK;
-    if (det != 0.0 && u >= -slack && v >= -slack && u + v <= 1.0 + slack
+    if (det != 0.0 && inside_by(u, v, tie_rule ? TIE_NEAR : BARY_SLACK)
             && t >= near_plane && t < hit.t && (!tie_rule || raster_covers(slot, group, u, v))) {
         hit.t = t;
         hit.tri = slot;

@@ -38,3 +38,15 @@ vec3 view_point(vec3 eye, int n, vec2 px_center, vec2 size, float z) {
     vec2 xy = zpp * (z / zero_parallax);
     return eye + cam_right * xy.x + cam_up * xy.y + cam_forward * z;
 }
+
+// The inverse: window coordinates in view n (size: its pixels) of world point p, and
+// whether p lies in front of the view (past half the near plane; nearer, the projection
+// is not the rasterizer's, which clips there).
+vec2 view_window(int n, vec3 p, vec2 size, out bool in_front) {
+    vec3 rel = p - view_eye(n);
+    float z = dot(rel, cam_forward);
+    in_front = z > 0.5 * near_plane;
+    vec2 zpp = vec2(dot(rel, cam_right), dot(rel, cam_up)) * (zero_parallax / z);
+    zpp.x += view_offset(n);
+    return (zpp + zpp_half) / (2.0 * zpp_half) * size;
+}

@@ -60,13 +60,13 @@ void main() {
     // direction to the pixel centre's point at view depth 1: t is the view depth
     vec2 centre = vec2(px) + 0.5;
     vec3 d = view_point(vec3(0.0), view, centre, vec2(view_size), 1.0);
-    vec3 d_right = view_point(vec3(0.0), view, centre + vec2(1.0, 0.0), vec2(view_size), 1.0);
-    vec3 d_up = view_point(vec3(0.0), view, centre + vec2(0.0, 1.0), vec2(view_size), 1.0);
     Hit hit = trace_pixel(eye, d, view, centre, vec2(view_size));
     uint key = UNPROVEN_KEY;   // nothing hit: the background (decodes as such)
     if (hit.tri >= 0) {
         int material = hit_material(hit);
-        vec4 sampled = hit_texture_color(hit, material, eye, d, d_right, d_up);
+        vec4 sampled = hit_texture_color(hit, material, eye, d,
+                                         view_point(vec3(0.0), view, centre + vec2(1.0, 0.0), vec2(view_size), 1.0),
+                                         view_point(vec3(0.0), view, centre + vec2(0.0, 1.0), vec2(view_size), 1.0));
         vec3 tex = sampled.a > 0.0 ? sampled.rgb
                  : texture_color_from_references(view, px, hit.t, materials[material].texture_mean.rgb);
         imageStore(traced_attributes, traced_sample_at(uint(i), ref_size),
