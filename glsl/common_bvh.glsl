@@ -66,8 +66,8 @@ vec4 triangle_plane_hit(int slot, vec3 o, vec3 d) {
 }
 
 // A view's pixel-centre ray (trace_pixel) covers what the rasterizer would: every triangle
-// the ray meets within TIE_NEAR (barycentric) of it is projected into the view and tested
-// there, near an edge with its corners snapped to the rasterizer's 1/SUBPIXEL-pixel grid,
+// the ray meets within TIE_NEAR (barycentric) of an edge is projected into the view and
+// tested there (one it meets farther inside every edge is covered at once), near an edge with its corners snapped to the rasterizer's 1/SUBPIXEL-pixel grid,
 // edge functions at the pixel centre in double precision (exact for those integers), and a
 // centre on an edge covered only by a left edge (the triangle lies to its right) or a
 // horizontal edge with the triangle above it (FLAT_EDGE_COVERS_ABOVE, window y up; measured
@@ -120,6 +120,7 @@ bool snapped_covers(vec2 w0, vec2 w1, vec2 w2) {
 // snapped test decides; elsewhere the ray's own barycentric test (which agrees with the
 // rasterizer better than the window coordinates do on slivers seen edge-on, measured on the city).
 bool raster_covers(int slot, int group, float u, float v) {
+    if (min(min(1.0 - u - v, u), v) > TIE_NEAR) return true;   // well inside every edge
     mat4 to_world = groups[group].from_group;
     vec3 v0 = triangle(3 * slot).xyz;
     bool f0, f1, f2;
