@@ -120,7 +120,6 @@ bool snapped_covers(vec2 w0, vec2 w1, vec2 w2) {
 // snapped test decides; elsewhere the ray's own barycentric test (which agrees with the
 // rasterizer better than the window coordinates do on slivers seen edge-on, measured on the city).
 bool raster_covers(int slot, int group, float u, float v) {
-    if (min(min(1.0 - u - v, u), v) > TIE_NEAR) return true;   // well inside every edge
     mat4 to_world = groups[group].from_group;
     vec3 v0 = triangle(3 * slot).xyz;
     bool f0, f1, f2;
@@ -144,19 +143,79 @@ bool raster_covers(int slot, int group, float u, float v) {
 
 // Both sides; the barycentric bounds get a relative slack so that rays through a shared
 // edge cannot fall between its two triangles.
+//
+// With the tie rule (trace_pixel) a hit within TIE_NEAR of an edge is not decided here:
+// llvmpipe runs the code of every branch in every lane, so raster_covers in the leaf loop
+// would cost every triangle tested its projection. Such a hit is kept pending instead, the
+// TIE_PENDING nearest of them in front of the nearest decided hit (only decided hits shorten
+// the ray, so no node that holds a rival of a pending hit is passed over), and decided once
+// the traversal is done (trace_pixel). Where more were met than kept and the rasterizer
+// covers none of those kept, the ray is traced again for the next ones behind them.
+struct Pending {
+    float t;
+    int slot;
+    int group;
+    vec2 uv;
+    bool front;
+};
+int tie_pending;                // pending hits kept: pend[0 .. tie_pending - 1]
+bool tie_overflow;              // more were met than kept (the farther ones were dropped)
+float tie_after_t;              // only hits behind (tie_after_t, tie_after_slot) are kept
+int tie_after_slot;
+Pending pend0, pend1;           // TIE_PENDING = 2
+
+bool later(float t, int slot, float than_t, int than_slot) {   // (t, slot) ordered after
+    return t > than_t || (t == than_t && slot > than_slot);
+}
+
+void keep_pending(Pending c) {
+    if (!later(c.t, c.slot, tie_after_t, tie_after_slot)) return;   // decided in an earlier traversal
+    if (tie_pending == 0) {
+        pend0 = c;
+        tie_pending = 1;
+    } else if (tie_pending == 1) {
+        pend1 = c;
+        tie_pending = 2;
+    } else {
+        tie_overflow = true;
+        // keep the two nearest: c replaces the farther of the two kept if it lies in front
+        bool far0 = later(pend0.t, pend0.slot, pend1.t, pend1.slot);
+        Pending farther = far0 ? pend0 : pend1;
+        if (later(farther.t, farther.slot, c.t, c.slot)) {
+            if (far0) pend0 = c;
+            else pend1 = c;
+        }
+    }
+}
+
 void hit_triangle(int slot, vec3 o, vec3 d, bool mirrored, int group, inout Hit hit) {
     vec4 p = triangle_plane_hit(slot, o, d);
     float u = p.x, v = p.y, t = p.z, det = p.w;
-    if (det != 0.0 && inside_by(u, v, tie_rule ? TIE_NEAR : BARY_SLACK)
-            && t >= near_plane && t < hit.t && (!tie_rule || raster_covers(slot, group, u, v))) {
-        hit.t = t;
-        hit.tri = slot;
-        hit.group = group;
-        hit.uv = vec2(u, v);
-        // det = -dot(d, e1 x e2): positive when the ray meets the counter-clockwise side
-        // (model matrices already applied), which a mirroring group transform turns round
-        hit.front = (det > 0.0) != mirrored;
+    // det = -dot(d, e1 x e2): positive when the ray meets the counter-clockwise side
+    // (model matrices already applied), which a mirroring group transform turns round
+    bool front = (det > 0.0) != mirrored;
+    if (det != 0.0 && inside_by(u, v, tie_rule ? TIE_NEAR : BARY_SLACK) && t >= near_plane && t < hit.t) {
+        if (!tie_rule || min(min(1.0 - u - v, u), v) > TIE_NEAR) {   // decided: well inside every edge
+            hit.t = t;
+            hit.tri = slot;
+            hit.group = group;
+            hit.uv = vec2(u, v);
+            hit.front = front;
+        } else {
+            keep_pending(Pending(t, slot, group, vec2(u, v), front));
+        }
     }
+}
+
+// Pending hit c where the rasterizer covers it and it lies in front of hit.
+bool take_if_covered(Pending c, inout Hit hit) {
+    if (!(c.t < hit.t && raster_covers(c.slot, c.group, c.uv.x, c.uv.y))) return false;
+    hit.t = c.t;
+    hit.tri = c.slot;
+    hit.group = c.group;
+    hit.uv = c.uv;
+    hit.front = c.front;
+    return true;
 }
 
 void trace_group(int group, vec3 o_world, vec3 d_world, inout Hit hit) {
@@ -224,7 +283,26 @@ Hit trace_pixel(vec3 o, vec3 d, int n, vec2 centre, vec2 size) {
     tie_view = n;
     tie_centre = centre;
     tie_size = size;
+    tie_after_t = -1.0;   // before any hit (t >= near_plane > 0)
+    tie_after_slot = -1;
+    tie_pending = 0;
+    tie_overflow = false;
     Hit hit = trace(o, d);
+    while (true) {
+        // the nearer first: pend0 and pend1 are not in order
+        bool first0 = !later(pend0.t, pend0.slot, pend1.t, pend1.slot);
+        Pending near = first0 || tie_pending < 2 ? pend0 : pend1;
+        Pending far = first0 || tie_pending < 2 ? pend1 : pend0;
+        bool taken = tie_pending > 0 && take_if_covered(near, hit);
+        taken = taken || (tie_pending > 1 && take_if_covered(far, hit));
+        // the dropped ones lie behind both kept: only where neither is covered do they count
+        if (taken || !tie_overflow) break;
+        tie_after_t = far.t;
+        tie_after_slot = far.slot;
+        tie_pending = 0;
+        tie_overflow = false;
+        for (int i = 0; i < GROUP_COUNT; ++i) trace_group(i, o, d, hit);   // hit: the decided one still
+    }
     tie_rule = false;
     return hit;
 }

@@ -103,3 +103,42 @@ def test_a_traced_edge_through_pixel_centres_covers_what_the_rasterizer_covers(c
     column = truth[:, k].max(axis=-1) > 0
     assert column[h // 4: 3 * h // 4].all() == (side == "left")        # the rasterizer's decision
     assert np.array_equal(traced[:, k], truth[:, k])
+
+
+FAN_SCENE = EDGE_SCENE.split("[[objects]]")[0] + """[[objects]]
+mesh = "fan.obj"
+[objects.material]
+diffuse = [0.9, 0.6, 0.3]
+"""
+
+
+@pytest.mark.parametrize("turn", [0.0, 0.3])
+def test_a_traced_fan_vertex_on_a_pixel_centre_covers_what_the_rasterizer_covers(ctx, tmp_path, small_display, turn):
+    """Eight triangles around a vertex that lies on a pixel centre: that centre's ray meets
+    all eight within TIE_NEAR of an edge, more than the tracer keeps pending at once
+    (TIE_PENDING), so it is traced again for the ones behind; the rasterizer covers the
+    centre with one of them, and so must BRT."""
+    from hrtgl.renderer import Renderer
+    from hrtgl.scene import load_scene
+    from hrtgl.stages.trace import TIE_PENDING
+    w, h, zp, k, j = 64, 48, 5.0, 40, 20                    # the vertex on pixel (k, j), window y up
+    half_h = zp * math.tan(math.radians(20.0))
+    half_w = half_h * w / h
+    px = 2.0 * half_w / w
+    centre = (-half_w + (k + 0.5) * px, -half_h + (j + 0.5) * px)
+    fan = 8
+    assert fan > TIE_PENDING
+    lines = [f"v {centre[0]!r} {centre[1]!r} {-zp!r}"]
+    for i in range(fan):
+        a = turn + 2.0 * math.pi * i / fan
+        lines.append(f"v {centre[0] + 2.5 * px * math.cos(a)!r} {centre[1] + 2.5 * px * math.sin(a)!r} {-zp!r}")
+    lines += [f"f 1 {2 + i} {2 + (i + 1) % fan}" for i in range(fan)]    # counter-clockwise from the camera
+    (tmp_path / "fan.obj").write_text("\n".join(lines) + "\n")
+    path = tmp_path / "fan.toml"
+    path.write_text(FAN_SCENE)
+    scene = load_scene(path)
+    with Renderer(scene, small_display, method="brt", ctx=ctx) as r:
+        traced = r.views(0)[0].max(axis=-1) > 0
+        truth = r.views(0, method="ecvir")[0].max(axis=-1) > 0
+    assert truth[h - 1 - j, k]                                # the rasterizer covers the vertex's centre
+    assert np.array_equal(traced, truth)

@@ -30,6 +30,7 @@ TRACE_WG = (8, 8)             # a tile of pixels: neighbouring rays walk the sam
 RAYS_WG = 64
 BARY_SLACK = 1e-6             # barycentric slack that closes the cracks of shared edges
 TIE_NEAR = 0.02               # barycentric: a ray this near an edge (inside or out) is decided as the rasterizer would
+TIE_PENDING = 2               # such hits kept per ray until its traversal ends (common_bvh.glsl: pend0, pend1)
 SUBPIXEL = 256                # the rasterizer's vertex grid, steps per pixel (llvmpipe: 8 bits)
 TIE_MARGIN = 1.0 / 512.0      # pixels: an edge this near a pixel centre (half the snapping grid) is tested on the snapped grid
 FLAT_EDGE_COVERS_ABOVE = 1    # its tie rule (window y up): a horizontal edge covers a centre on it when the triangle lies above
@@ -139,7 +140,7 @@ class SceneBVH:
                 "BRT_PANEL": MODES["panel"], "BRT_VIEWS": MODES["views"], "BRT_RAYS": MODES["rays"],
                 "BVH_MAX_LEAF": bvh_mod.MAX_LEAF, "STACK_DEPTH": max(1, self.depth),
                 "GROUP_COUNT": len(self.groups), "BARY_SLACK": float(BARY_SLACK),
-                "TIE_NEAR": float(TIE_NEAR),
+                "TIE_NEAR": float(TIE_NEAR), "TIE_PENDING": TIE_PENDING,
                 "SUBPIXEL": SUBPIXEL, "TIE_MARGIN": float(TIE_MARGIN), "FLAT_EDGE_COVERS_ABOVE": FLAT_EDGE_COVERS_ABOVE}
 
     def group_matrix(self, group: list[int], frame: int) -> np.ndarray:
