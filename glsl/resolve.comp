@@ -8,8 +8,9 @@
 // The sample goes into the attribute array's layers past the references, at the pixel's
 // list slot (which its link holds), so shading reads it like any other sample. A textured
 // surface takes its texture colour as the rasterizer would sample it (common_hit_surface.glsl);
-// on a texture past the ones the BVH binds, from the nearest reference that sees the hit
-// point (same depth within RESAMPLE_SAME_SURFACE), else the texture's mean colour.
+// on a texture past the ones the BVH binds (TEXTURES_PAST_BOUND), from the nearest reference
+// that sees the hit point (same depth within RESAMPLE_SAME_SURFACE), else the texture's mean
+// colour.
 layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 
 #include "common_camera.glsl"
@@ -67,8 +68,14 @@ void main() {
         vec4 sampled = hit_texture_color(hit, material, eye, d,
                                          view_point(vec3(0.0), view, centre + vec2(1.0, 0.0), vec2(view_size), 1.0),
                                          view_point(vec3(0.0), view, centre + vec2(0.0, 1.0), vec2(view_size), 1.0));
+#if TEXTURES_PAST_BOUND
         vec3 tex = sampled.a > 0.0 ? sampled.rgb
                  : texture_color_from_references(view, px, hit.t, materials[material].texture_mean.rgb);
+#else
+        // every texture is bound: a = 0 is an untextured part (llvmpipe would run the
+        // references' lookup for every ray all the same, whatever the branch)
+        vec3 tex = sampled.a > 0.0 ? sampled.rgb : materials[material].texture_mean.rgb;
+#endif
         imageStore(traced_attributes, traced_sample_at(uint(i), ref_size),
                    encode_attributes(hit_normal(hit), tex, material, hit.t));
         key = make_key(depth_bin(hit.t, near_plane, far_plane), 0u, X_MASK);

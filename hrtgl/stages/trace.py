@@ -126,7 +126,8 @@ class SceneBVH:
         slot_materials = geometry.triangle_materials(self.slot_object, self.slot_triangle)
         self.slot_materials = ctx.buffer(slot_materials.astype(np.int32).tobytes())
         units = int(ctx.info.get("GL_MAX_COMPUTE_TEXTURE_IMAGE_UNITS", 16)) - UNIT_HIT_TEXTURES
-        self.hit_textures = max(0, min(len(geometry.texture_keys), HIT_TEXTURE_LIMIT, units))
+        self.textures = len(geometry.texture_keys)
+        self.hit_textures = max(0, min(self.textures, HIT_TEXTURE_LIMIT, units))
         self.slot_uvs = (ctx.buffer(geometry.triangle_uvs(self.slot_object, self.slot_triangle).tobytes())
                          if self.hit_textures else None)
         self.group_buffer = ctx.buffer(reserve=len(self.groups) * GROUP_FLOATS * 4)
@@ -135,6 +136,7 @@ class SceneBVH:
     def defines(self) -> dict:
         return {"BVH_NODE_BUFFER": BVH_NODE_BUFFER, "BVH_TRIANGLE_BUFFER": BVH_TRIANGLE_BUFFER,
                 "BVH_NORMAL_BUFFER": BVH_NORMAL_BUFFER, "HIT_TEXTURES": self.hit_textures,
+                "TEXTURES_PAST_BOUND": int(self.textures > self.hit_textures),
                 "BRT_GROUP_BUFFER": BRT_GROUP_BUFFER, "BRT_RAY_BUFFER": BRT_RAY_BUFFER,
                 "BRT_HIT_BUFFER": BRT_HIT_BUFFER, "BRT_IMAGE": BRT_IMAGE,
                 "BRT_PANEL": MODES["panel"], "BRT_VIEWS": MODES["views"], "BRT_RAYS": MODES["rays"],
