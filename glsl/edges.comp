@@ -30,13 +30,16 @@ layout(r32ui, binding = KEY_IMAGE) uniform coherent uimage2DArray dense_keys;
 layout(r32ui, binding = LINK_IMAGE) uniform coherent uimage2DArray dense_links;
 #include "common_trace_list.glsl"
 
-uniform sampler2DArray ref_depth;
 uniform usampler2DArray ref_attributes;
 uniform int ref_view[N_REFS];      // camera index of each reference
 uniform float px_per_unit;         // W / w_zpp
 
-float ref_z(ivec3 at, out bool drawn) {
-    return depth_texel_z(texelFetch(ref_depth, at, 0).r, near_plane, far_plane, drawn);
+// A reference sample's view depth, from its attribute texel (the depth the shading warps
+// with): far_plane where nothing was drawn.
+float sample_z(uvec4 s, out bool drawn) {
+    float z = attribute_z(s);
+    drawn = z > 0.0;
+    return drawn ? z : far_plane;
 }
 
 // The nearest sample within SANDWICH_REACH pixels on side step (+-1) that is in front of
@@ -68,7 +71,8 @@ void main() {
     int ref = key_ref(key);
     ivec3 a = ivec3(min(int(key_x(key)), ref_size.x - 1), g.y, ref);
     bool a_drawn, b_drawn;
-    float za = ref_z(a, a_drawn);
+    uvec4 sa = texelFetch(ref_attributes, a, 0);
+    float za = sample_z(sa, a_drawn);
     // where this pixel's centre lies in A's row (nothing drawn moves as if infinitely far)
     float factor = a_drawn ? parallax(za) * px_per_unit : px_per_unit;
     float shift = (view_offset(g.z) - view_offset(ref_view[ref])) * factor;
@@ -112,11 +116,10 @@ void main() {
     }
     int xb = a.x + (delta >= 0.0 ? 1 : -1);
     if (xb < 0 || xb >= ref_size.x) return;
-    float zb = ref_z(ivec3(xb, g.y, ref), b_drawn);
+    uvec4 sb = texelFetch(ref_attributes, ivec3(xb, g.y, ref), 0);
+    float zb = sample_z(sb, b_drawn);
     bool edge = a_drawn != b_drawn || (a_drawn && abs(za - zb) > RESAMPLE_SAME_SURFACE * za);
     if (!edge && a_drawn) {
-        uvec4 sa = texelFetch(ref_attributes, a, 0);
-        uvec4 sb = texelFetch(ref_attributes, ivec3(xb, g.y, ref), 0);
         edge = attribute_material(sa) != attribute_material(sb)
             || dot(attribute_normal(sa), attribute_normal(sb)) < CREASE_COS;
     }

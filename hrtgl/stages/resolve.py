@@ -23,12 +23,11 @@ import math
 
 import numpy as np
 
-from .. import gl
 from ..rig import MAX_TEXTURE_BYTES, MAX_VIEWS
 from .dense import same_surface_bins
 from .gbuffer import BYTES_PER_TEXEL
 from .common import (ATTRIBUTE_IMAGE, CRACK_SURFACE, KEY_IMAGE, LINK_IMAGE, RESOLVE_WG, SAME_SURFACE, TRACE_LIST_BUFFER,
-                     UNIT_REF_ATTRIBUTES, UNIT_REF_DEPTH, barrier, defines, set_camera, set_uniform)
+                     UNIT_REF_ATTRIBUTES, barrier, defines, set_camera, set_uniform)
 
 LIST_HEADER = 16   # uvec4: workgroups x, y, z of resolve.comp, pixels listed
 TRACE_SHARE = 0.30  # room for tracing this share of all dense pixels (deep at 100x512x384 lists 22 %) ...
@@ -108,8 +107,6 @@ class TraceResolve:
         w, h = cams.rig.view_size
         set_camera(self.edges, cams)
         set_uniform(self.edges, "px_per_unit", float(w / cams.zpp_width))
-        set_uniform(self.edges, "ref_depth", UNIT_REF_DEPTH)
-        gl.bind_texture_array(UNIT_REF_DEPTH, gbuffers.target.depth_glo)
         set_uniform(self.edges, "ref_attributes", UNIT_REF_ATTRIBUTES)
         gbuffers.attributes.use(UNIT_REF_ATTRIBUTES)
         dense.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
