@@ -6,9 +6,15 @@
 
 // dispatch: resolve.comp's workgroups x, y, z, and the pixels listed (may pass the capacity).
 layout(std430, binding = TRACE_LIST_BUFFER) buffer TraceList { uvec4 dispatch; uvec2 entries[]; };
+// For a panel frame, only the pixels the panel shows (stages/shown.py) are traced: a pixel
+// it never shows is passed over as if listed, so it stays a hole (shaded as background,
+// never displayed) and every other pixel's decisions are what they would be.
+uniform bool shown_only;
+layout(binding = UNIT_SHOWN) uniform usampler2DArray shown_samples;
 
 // List pixel (x, y) of view v for tracing; false (nothing written) past the capacity.
 bool list_for_trace(int x, int y, int v) {
+    if (shown_only && texelFetch(shown_samples, ivec3(x, y, v), 0).r == 0u) return true;
     uint slot = atomicAdd(dispatch.w, 1u);
     if (slot >= uint(TRACE_CAPACITY)) return false;
     if (slot % uint(RESOLVE_WG) == 0u) atomicAdd(dispatch.x, 1u);

@@ -48,11 +48,15 @@ class Renderer:
     stages/resolve.py). DIBR always fills (it has no G-buffer to trace into). ``meshes``:
     the scene objects' MeshData (meshes.build_mesh, in order) when the caller has built them
     (the commands do, for hrtgl.preflight); by default they are built here.
+    ``trace_shown_only``: with resolve 'trace', a panel frame traces only the dense pixels
+    the panel shows (stages/shown.py; the same panel, bit for bit); views() always traces
+    every pixel. False traces every pixel for the panel too.
     """
 
     def __init__(self, scene: Scene, display: Display, rig: Rig | None = None, *, method: str = "hrt",
                  fill: str = DEFAULT_FILL, free_space: bool | None = DEFAULT_FREE_SPACE, ctx=None, warp_refs: int | None = None,
-                 panel_pass: str = "auto", resolve: str = DEFAULT_RESOLVE, meshes=None, **rig_overrides):
+                 panel_pass: str = "auto", resolve: str = DEFAULT_RESOLVE, meshes=None, trace_shown_only: bool = True,
+                 **rig_overrides):
         self._check_method(method)
         self._check_fill(fill)
         self._check_resolve(resolve)
@@ -65,6 +69,7 @@ class Renderer:
         self.fill = fill
         self._free_space = None if free_space is None else bool(free_space)
         self.warp_refs = warp_refs
+        self.trace_shown_only = bool(trace_shown_only)
         self._own_ctx = ctx is None
         self.ctx = ctx if ctx is not None else create_context()
         self.programs = ProgramCache(self.ctx)
@@ -200,7 +205,7 @@ class Renderer:
                 panel_map=self.panel_map, scene_defs=self.scene_defs, scene=self.scene, panel_size=self.display.size,
                 rig=self.rig, cams=self.cams, layout=self.layout, view_buffer=self.view_buffer,
                 ref_buffer=self.ref_buffer, fill=self.fill, resolve=self.resolve, free_space=self.free_space,
-                warp_refs=self.warp_refs, panel_pass=self.panel_pass)
+                warp_refs=self.warp_refs, panel_pass=self.panel_pass, trace_shown_only=self.trace_shown_only)
         return self._inputs
 
     def method_impl(self, method: str | None = None):
@@ -222,20 +227,21 @@ class Renderer:
         return self._panel
 
     # ----------------------------------------------------------------- frames
-    def _prepare(self, frame: int, method: str) -> None:
-        """Everything before the final pass, once per (frame, method, rig, fill, resolve)."""
+    def _prepare(self, frame: int, method: str, panel_only: bool = False) -> None:
+        """Everything before the final pass, once per (frame, method, rig, fill, resolve);
+        ``panel_only``: for the panel alone (what views() needs besides is left out)."""
         key = (frame, method, self.rig, self.fill, self.resolve)
-        if self._ready == key:
+        if self._ready is not None and self._ready[0] == key and (panel_only or not self._ready[1]):
             return
         self.timer.reset()
-        self.method_impl(method).prepare(frame)
-        self._ready = key
+        self.method_impl(method).prepare(frame, panel_only)
+        self._ready = (key, panel_only)
 
     def render_to(self, framebuffer, frame: int = 0, method: str | None = None) -> None:
         """Render the panel image into a moderngl framebuffer of the panel's size (no readback)."""
         method = method or self.method
         self._ready = None
-        self._prepare(frame, method)
+        self._prepare(frame, method, panel_only=True)
         self.method_impl(method).render_panel(framebuffer)
 
     def panel(self, frame: int = 0, method: str | None = None) -> np.ndarray:

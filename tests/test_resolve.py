@@ -159,3 +159,38 @@ def test_reference_views_are_not_traced(ctx, small_display, knot):
 def test_bad_resolve_is_refused(ctx, small_display, knot):
     with pytest.raises(HrtglError, match="resolve 'exact': must be one of fill, trace"):
         Renderer(knot, small_display, ctx=ctx, resolve="exact", **RIG)
+
+
+def test_a_panel_frame_traces_only_what_the_panel_shows(ctx, small_display, knot):
+    """Large views for the panel (8 views of 256x192 on its 384x288 pixels): each view pixel
+    covers about 7 subpixels, of 8 views, so the panel shows only some of the dense samples
+    (5/8 here). A panel frame traces just those, and its panel is the one tracing every pixel
+    gives, bit for bit."""
+    kw = dict(ctx=ctx, views=8, view_size=(256, 192), resolve="trace")
+    with Renderer(knot, small_display, **kw) as shown, Renderer(knot, small_display, trace_shown_only=False, **kw) as every:
+        panel = shown.panel(0)
+        traced_shown = shown.dense_stats()["traced"]
+        assert np.array_equal(panel, every.panel(0))
+        traced_every = every.dense_stats()["traced"]
+        assert 0 < traced_shown < traced_every
+        mask = shown.method_impl("hrt").shown_samples().read()
+        assert 0.3 < mask.mean() < 0.8
+        # the evaluation path traces every pixel again
+        shown.views(0)
+        assert shown.dense_stats()["traced"] == traced_every
+
+
+def test_the_shown_mask_is_the_panel_map_read_backwards(ctx, small_display, knot):
+    """Every subpixel's (view, source pixel) by the numpy view map is marked, and nothing else."""
+    views, (w, h) = 8, (200, 150)
+    with Renderer(knot, small_display, ctx=ctx, views=views, view_size=(w, h)) as r:
+        mask = r.method_impl("hrt").shown_samples().read()          # (N, H, W), rows bottom-up
+    pw, ph = small_display.size
+    vm = small_display.view_map(views)                                # (rows from the top, 3 * width)
+    k = np.arange(3 * pw)
+    sx = np.floor((k // 3 + (k % 3 + 0.5) / 3.0) * w / pw).astype(int)
+    y_window = ph - 1 - np.arange(ph)                                 # panel row from the top -> window y
+    sy = np.floor((y_window + 0.5) * h / ph).astype(int)
+    want = np.zeros_like(mask)
+    want[vm, np.broadcast_to(sy[:, None], vm.shape), np.broadcast_to(sx[None, :], vm.shape)] = True
+    assert np.array_equal(mask, want)

@@ -65,8 +65,8 @@ class FrameInputs:
     shader defines). The frame's inputs: ``scene``, ``panel_size`` (width, height), ``rig``,
     ``cams``, ``layout`` (the depth-key layout), ``view_buffer`` / ``ref_buffer`` (the views'
     and the references' camera records), and the options ``fill``, ``resolve``,
-    ``free_space`` (resolved), ``warp_refs`` and ``panel_pass`` (as asked: fused, two-pass or
-    auto)."""
+    ``free_space`` (resolved), ``warp_refs``, ``panel_pass`` (as asked: fused, two-pass or
+    auto) and ``trace_shown_only`` (a panel frame traces only the pixels the panel shows)."""
     ctx: moderngl.Context
     programs: ProgramCache
     timer: StageTimer
@@ -86,6 +86,7 @@ class FrameInputs:
     free_space: bool
     warp_refs: int | None
     panel_pass: str
+    trace_shown_only: bool = True
 
 
 def panel_path(method: type, panel_pass: str, rig, panel_size) -> str:
@@ -115,8 +116,10 @@ class Method:
     def check(self) -> None:
         """Raise HrtglError for a rig this method cannot render (memory limits), before any frame."""
 
-    def prepare(self, frame: int) -> None:
-        """Everything before the final pass (records stage times in inputs.timer)."""
+    def prepare(self, frame: int, panel_only: bool = False) -> None:
+        """Everything before the final pass (records stage times in inputs.timer).
+        ``panel_only``: only the panel will be drawn from it, not views() (a method may
+        then leave out what the panel never shows)."""
         raise NotImplementedError
 
     def render_panel(self, framebuffer) -> None:

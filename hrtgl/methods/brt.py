@@ -37,7 +37,7 @@ class BRT(Method):
         return f.stages.get(f"brt_{mode}", key,
                             lambda: RayTracer(f.ctx, f.programs, bvh, mode, f.scene_defs, size, layers))
 
-    def prepare(self, frame):
+    def prepare(self, frame, panel_only=False):
         self.scene_bvh().set_frame(frame)
 
     def render_panel(self, framebuffer):

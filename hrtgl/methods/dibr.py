@@ -54,7 +54,7 @@ class DIBR(Method):
         return f.stages.get("dibr_shading", (f.rig.refs, f.layout),
                             lambda: DibrShading(f.ctx, f.programs, f.layout, f.rig.refs))
 
-    def prepare(self, frame):
+    def prepare(self, frame, panel_only=False):
         f = self.inputs
         refs = self.references()
         with f.timer.stage("ref_shade"):

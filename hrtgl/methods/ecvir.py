@@ -15,7 +15,7 @@ class ECVIR(Method):
         return f.stages.get("forward", (rig.views, rig.view_size),
                             lambda: ForwardViews(f.ctx, f.programs, rig.view_size, rig.views, f.scene_defs))
 
-    def prepare(self, frame):
+    def prepare(self, frame, panel_only=False):
         f = self.inputs
         fwd = self.forward()
         with f.timer.stage("views"):

@@ -10,6 +10,7 @@ from ..stages.dense import DenseViews
 from ..stages.gbuffer import GBuffers
 from ..stages.resolve import TraceList, TraceResolve, trace_layers
 from ..stages.shade import DeferredShading
+from ..stages.shown import ShownSamples
 from .base import Method, register
 
 
@@ -67,13 +68,19 @@ class HRT(Method):
         return f.stages.get("resolve", key,
                             lambda: TraceResolve(f.ctx, f.programs, bvh, f.layout, f.cams, dense.trace_list))
 
+    def shown_samples(self) -> ShownSamples:
+        f = self.inputs
+        rig = f.rig
+        return f.stages.get("shown", (rig.views, rig.view_size),
+                            lambda: ShownSamples(f.ctx, f.programs, f.panel_map, rig.views, rig.view_size))
+
     def shading(self) -> DeferredShading:
         f = self.inputs
         rig = f.rig
         return f.stages.get("shading", (rig.refs, f.layout),
                             lambda: DeferredShading(f.ctx, f.programs, f.layout, rig.refs, f.scene_defs))
 
-    def prepare(self, frame):
+    def prepare(self, frame, panel_only=False):
         f = self.inputs
         gbuf = self.gbuffers()
         with f.timer.stage("gbuffer"):
@@ -81,6 +88,8 @@ class HRT(Method):
         dense = self.dense()
         if dense.trace_list is not None:
             dense.trace_list.reset()
+            # a panel frame traces only what the panel shows (stages/shown.py)
+            dense.trace_list.shown = self.shown_samples() if panel_only and f.trace_shown_only else None
         far_depth = f.geometry.farthest_depth(f.cams, frame) if dense.free_space else None
         dense.run(gbuf.target.depth_glo, f.cams, f.timer, far_depth)
         if f.resolve == "trace":

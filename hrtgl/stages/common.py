@@ -32,11 +32,13 @@ SLOT_UV_BUFFER = 17
 KEY_IMAGE = 0
 LINK_IMAGE = 1
 ATTRIBUTE_IMAGE = 3      # (2: stages/trace.py's BRT image)
+SHOWN_IMAGE = 4          # stages/shown.py, while it is built
 # texture units
 UNIT_REF_DEPTH = 0
 UNIT_REF_ATTRIBUTES = 1
 UNIT_DENSE_KEYS = 3
 UNIT_DENSE_LINKS = 4
+UNIT_SHOWN = 2        # the shown-sample mask (stages/shown.py), read where the trace is listed
 UNIT_VIEW_COLORS = 5
 UNIT_DIFFUSE_MAP = 6   # a textured part's base colour (HAS_DIFFUSE_TEXTURE programs)
 UNIT_REF_COLOR = 6  # DIBR: the shaded reference views
@@ -73,6 +75,7 @@ def defines(**extra) -> dict:
         "STATS_BUFFER": STATS_BUFFER, "BOUNDS_BUFFER": BOUNDS_BUFFER, "MATERIAL_BUFFER": MATERIAL_BUFFER,
         "TRACE_LIST_BUFFER": TRACE_LIST_BUFFER, "SLOT_MATERIAL_BUFFER": SLOT_MATERIAL_BUFFER, "SLOT_UV_BUFFER": SLOT_UV_BUFFER,
         "ATTRIBUTE_IMAGE": ATTRIBUTE_IMAGE, "RESOLVE_FILL": RESOLVE_MODES["fill"], "RESOLVE_TRACE": RESOLVE_MODES["trace"], "KEY_IMAGE": KEY_IMAGE, "LINK_IMAGE": LINK_IMAGE,
+        "UNIT_SHOWN": UNIT_SHOWN,
         "PHASE_EPS": float(PHASE_EPS), "FREE_INF": FREE_INF,
         "FILL_LINEAR": FILL_MODES["linear"], "FILL_BACKGROUND": FILL_MODES["background"],
         "SAME_SURFACE": float(SAME_SURFACE), "STRETCH_MAX": STRETCH_MAX, "RESAMPLE_SAME_SURFACE": float(RESAMPLE_SAME_SURFACE),

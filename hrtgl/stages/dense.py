@@ -212,7 +212,7 @@ class DenseViews:
             self.stats_buffer.bind_to_storage_buffer(STATS_BUFFER)
             self.ref_of_rank_buffer.bind_to_storage_buffer(REF_OF_RANK_BUFFER)
             if self.trace_list is not None:
-                self.trace_list.bind()
+                self.trace_list.bind(self.holefill)
             self.holefill.run(math.ceil(h * self.views / HOLEFILL_WG), 1, 1)
             barrier(self.ctx, "texture", "buffer")
 

@@ -27,7 +27,7 @@ from ..rig import MAX_TEXTURE_BYTES, MAX_VIEWS
 from .dense import same_surface_bins
 from .gbuffer import BYTES_PER_TEXEL
 from .common import (ATTRIBUTE_IMAGE, CRACK_SURFACE, KEY_IMAGE, LINK_IMAGE, RESOLVE_WG, SAME_SURFACE, TRACE_LIST_BUFFER,
-                     UNIT_REF_ATTRIBUTES, barrier, defines, set_camera, set_uniform)
+                     UNIT_REF_ATTRIBUTES, UNIT_SHOWN, barrier, defines, set_camera, set_uniform)
 
 LIST_HEADER = 16   # uvec4: workgroups x, y, z of resolve.comp, pixels listed
 TRACE_SHARE = 0.30  # room for tracing this share of all dense pixels (deep at 100x512x384 lists 22 %) ...
@@ -61,6 +61,7 @@ class TraceList:
     def __init__(self, ctx, capacity: int):
         self.capacity = int(capacity)
         self.buffer = ctx.buffer(reserve=LIST_HEADER + 8 * self.capacity)
+        self.shown = None   # a ShownSamples: list only the pixels the panel shows (None: all)
 
     def defines(self) -> dict:
         return {"TRACE_CAPACITY": self.capacity, "RESOLVE_WG": RESOLVE_WG}
@@ -68,8 +69,12 @@ class TraceList:
     def reset(self) -> None:
         self.buffer.write(np.array([0, 1, 1, 0], np.uint32).tobytes(), offset=0)
 
-    def bind(self) -> None:
+    def bind(self, prog) -> None:
+        """For ``prog`` (one that lists pixels: holefill.comp, edges.comp)."""
         self.buffer.bind_to_storage_buffer(TRACE_LIST_BUFFER)
+        set_uniform(prog, "shown_only", self.shown is not None)
+        if self.shown is not None:
+            self.shown.use(UNIT_SHOWN)
 
     def listed(self) -> int:
         return int(np.frombuffer(self.buffer.read(size=LIST_HEADER), np.uint32)[3])
@@ -111,7 +116,7 @@ class TraceResolve:
         gbuffers.attributes.use(UNIT_REF_ATTRIBUTES)
         dense.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
         dense.links.bind_to_image(LINK_IMAGE, read=True, write=True)
-        dense.trace_list.bind()
+        dense.trace_list.bind(self.edges)
         barrier(self.ctx, "image", "storage")
         self.edges.run(math.ceil(w / EDGES_WG), h, cams.rig.views)
 
@@ -126,7 +131,7 @@ class TraceResolve:
         dense.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
         dense.links.bind_to_image(LINK_IMAGE, read=True, write=True)   # a traced pixel's link: its slot
         gbuffers.attributes.bind_to_image(ATTRIBUTE_IMAGE, read=False, write=True)
-        dense.trace_list.bind()
+        dense.trace_list.bind(self.prog)
         barrier(self.ctx, "command", "storage", "image")
         self.prog.run_indirect(dense.trace_list.buffer, offset=0)
         barrier(self.ctx, "image", "texture")
