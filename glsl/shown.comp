@@ -1,16 +1,19 @@
 #version 430
-// Which dense samples the panel shows (stage 4's map read backwards, for stage 2c): one
-// invocation per panel pixel marks the view pixel each of its three subpixels takes its
-// channel from (common_interleave.glsl, the same functions the panel passes use), in an
-// r8ui array of the dense views' size cleared to 0. Where the views hold more pixels than
-// the panel shows of them (the seed's 100 views of 1024x768 on the 8K panel: 56 %), the
-// trace lists only shown pixels for a panel (common_trace_list.glsl).
+// Which dense samples the panel shows (stage 4's map read backwards): SHOWN_PASS ==
+// SHOWN_MARK, one invocation per panel pixel, marks the view pixel each of its three
+// subpixels takes its channel from (common_interleave.glsl, the functions the panel
+// passes use) in an r8ui array of the dense views' size cleared to 0; SHOWN_PASS ==
+// SHOWN_LIST, one invocation per dense pixel, lists the marked ones, (v * H + y) * W + x,
+// with an atomic counter. A panel frame traces only marked pixels (common_trace_list.glsl)
+// and, two-pass, shades only listed ones (shade_list.comp).
 layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 
+uniform ivec2 view_size;
+
+#if SHOWN_PASS == SHOWN_MARK
 #include "common_interleave.glsl"
 
 layout(r8ui, binding = SHOWN_IMAGE) uniform writeonly uimage2DArray shown;
-uniform ivec2 view_size;
 
 void main() {
     ivec2 panel_px = ivec2(gl_GlobalInvocationID.xy);
@@ -21,3 +24,16 @@ void main() {
         imageStore(shown, ivec3(subpixel_source(panel_px, i, view_size), view), uvec4(1u));
     }
 }
+#else
+layout(r8ui, binding = SHOWN_IMAGE) uniform readonly uimage2DArray shown;
+layout(std430, binding = SHOWN_LIST_BUFFER) buffer ShownList { uint count; uint entries[]; };
+
+void main() {
+    ivec3 g = ivec3(gl_GlobalInvocationID);
+    if (g.x >= view_size.x) return;
+    if (imageLoad(shown, g).r != 0u) {
+        uint slot = atomicAdd(count, 1u);
+        entries[slot] = (uint(g.z) * uint(view_size.y) + uint(g.y)) * uint(view_size.x) + uint(g.x);
+    }
+}
+#endif

@@ -48,14 +48,14 @@ class Renderer:
     stages/resolve.py). DIBR always fills (it has no G-buffer to trace into). ``meshes``:
     the scene objects' MeshData (meshes.build_mesh, in order) when the caller has built them
     (the commands do, for hrtgl.preflight); by default they are built here.
-    ``trace_shown_only``: with resolve 'trace', a panel frame traces only the dense pixels
+    ``shown_only``: with resolve 'trace', a panel frame traces only the dense pixels
     the panel shows (stages/shown.py; the same panel, bit for bit); views() always traces
     every pixel. False traces every pixel for the panel too.
     """
 
     def __init__(self, scene: Scene, display: Display, rig: Rig | None = None, *, method: str = "hrt",
                  fill: str = DEFAULT_FILL, free_space: bool | None = DEFAULT_FREE_SPACE, ctx=None, warp_refs: int | None = None,
-                 panel_pass: str = "auto", resolve: str = DEFAULT_RESOLVE, meshes=None, trace_shown_only: bool = True,
+                 panel_pass: str = "auto", resolve: str = DEFAULT_RESOLVE, meshes=None, shown_only: bool = True,
                  **rig_overrides):
         self._check_method(method)
         self._check_fill(fill)
@@ -69,7 +69,7 @@ class Renderer:
         self.fill = fill
         self._free_space = None if free_space is None else bool(free_space)
         self.warp_refs = warp_refs
-        self.trace_shown_only = bool(trace_shown_only)
+        self.shown_only = bool(shown_only)
         self._own_ctx = ctx is None
         self.ctx = ctx if ctx is not None else create_context()
         self.programs = ProgramCache(self.ctx)
@@ -205,7 +205,7 @@ class Renderer:
                 panel_map=self.panel_map, scene_defs=self.scene_defs, scene=self.scene, panel_size=self.display.size,
                 rig=self.rig, cams=self.cams, layout=self.layout, view_buffer=self.view_buffer,
                 ref_buffer=self.ref_buffer, fill=self.fill, resolve=self.resolve, free_space=self.free_space,
-                warp_refs=self.warp_refs, panel_pass=self.panel_pass, trace_shown_only=self.trace_shown_only)
+                warp_refs=self.warp_refs, panel_pass=self.panel_pass, shown_only=self.shown_only)
         return self._inputs
 
     def method_impl(self, method: str | None = None):

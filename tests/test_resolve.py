@@ -161,20 +161,22 @@ def test_bad_resolve_is_refused(ctx, small_display, knot):
         Renderer(knot, small_display, ctx=ctx, resolve="exact", **RIG)
 
 
-def test_a_panel_frame_traces_only_what_the_panel_shows(ctx, small_display, knot):
+@pytest.mark.parametrize("panel_pass", ["fused", "two-pass"])
+def test_a_panel_frame_traces_only_what_the_panel_shows(ctx, small_display, knot, panel_pass):
     """Large views for the panel (8 views of 256x192 on its 384x288 pixels): each view pixel
     covers about 7 subpixels, of 8 views, so the panel shows only some of the dense samples
-    (5/8 here). A panel frame traces just those, and its panel is the one tracing every pixel
-    gives, bit for bit."""
-    kw = dict(ctx=ctx, views=8, view_size=(256, 192), resolve="trace")
-    with Renderer(knot, small_display, **kw) as shown, Renderer(knot, small_display, trace_shown_only=False, **kw) as every:
+    (5/8 here). A panel frame traces just those (and two-pass shades just those), and its
+    panel is the one tracing and shading every pixel gives, bit for bit."""
+    kw = dict(ctx=ctx, views=8, view_size=(256, 192), resolve="trace", panel_pass=panel_pass)
+    with Renderer(knot, small_display, **kw) as shown, Renderer(knot, small_display, shown_only=False, **kw) as every:
         panel = shown.panel(0)
         traced_shown = shown.dense_stats()["traced"]
         assert np.array_equal(panel, every.panel(0))
         traced_every = every.dense_stats()["traced"]
         assert 0 < traced_shown < traced_every
-        mask = shown.method_impl("hrt").shown_samples().read()
-        assert 0.3 < mask.mean() < 0.8
+        samples = shown.method_impl("hrt").shown_samples()
+        mask = samples.read()
+        assert 0.3 < mask.mean() < 0.8 and samples.count == mask.sum()
         # the evaluation path traces every pixel again
         shown.views(0)
         assert shown.dense_stats()["traced"] == traced_every

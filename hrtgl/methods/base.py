@@ -66,7 +66,7 @@ class FrameInputs:
     ``cams``, ``layout`` (the depth-key layout), ``view_buffer`` / ``ref_buffer`` (the views'
     and the references' camera records), and the options ``fill``, ``resolve``,
     ``free_space`` (resolved), ``warp_refs``, ``panel_pass`` (as asked: fused, two-pass or
-    auto) and ``trace_shown_only`` (a panel frame traces only the pixels the panel shows)."""
+    auto) and ``shown_only`` (a panel frame traces only the pixels the panel shows)."""
     ctx: moderngl.Context
     programs: ProgramCache
     timer: StageTimer
@@ -86,7 +86,7 @@ class FrameInputs:
     free_space: bool
     warp_refs: int | None
     panel_pass: str
-    trace_shown_only: bool = True
+    shown_only: bool = True
 
 
 def panel_path(method: type, panel_pass: str, rig, panel_size) -> str:
@@ -139,15 +139,17 @@ class Method:
         with f.timer.stage("interleave"):
             inter.render(framebuffer, f.panel_map, colors, f.rig.views, f.rig.view_size)
 
-    def render_dense_panel(self, framebuffer, passes, fused_stage: str, shade_stage: str, *inputs) -> None:
+    def render_dense_panel(self, framebuffer, passes, fused_stage: str, shade_stage: str, *inputs,
+                           shown=None) -> None:
         """The panel of a method that reads dense views through ``passes`` (a
         stages.shade.DenseViewPasses): fused (one pass, timed as ``fused_stage``) or
         two-pass (``shade_stage`` into a colour array, then 'interleave'), as the
-        panel pass asked says for this rig."""
+        panel pass asked says for this rig. ``shown`` (a stages.shown.ShownSamples): two-pass
+        shades only the pixels the panel shows."""
         f = self.inputs
         if panel_path(type(self), f.panel_pass, f.rig, f.panel_size) == "two-pass":
             with f.timer.stage(shade_stage):
-                colors = passes.shade_colors(f.scene, f.cams, *inputs)
+                colors = passes.shade_colors(f.scene, f.cams, *inputs, shown=shown)
             self.interleave(framebuffer, colors)
         else:
             with f.timer.stage(fused_stage):

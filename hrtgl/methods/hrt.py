@@ -89,7 +89,7 @@ class HRT(Method):
         if dense.trace_list is not None:
             dense.trace_list.reset()
             # a panel frame traces only what the panel shows (stages/shown.py)
-            dense.trace_list.shown = self.shown_samples() if panel_only and f.trace_shown_only else None
+            dense.trace_list.shown = self.shown_samples() if panel_only and f.shown_only else None
         far_depth = f.geometry.farthest_depth(f.cams, frame) if dense.free_space else None
         dense.run(gbuf.target.depth_glo, f.cams, f.timer, far_depth)
         if f.resolve == "trace":
@@ -123,7 +123,8 @@ class HRT(Method):
     def render_panel(self, framebuffer):
         f = self.inputs
         self.render_dense_panel(framebuffer, self.shading(), "shade_interleave", "shade",
-                                f.view_buffer, self.gbuffers(), self.dense(), f.geometry.material_buffer)
+                                f.view_buffer, self.gbuffers(), self.dense(), f.geometry.material_buffer,
+                                shown=self.shown_samples() if f.shown_only else None)
 
     def views(self):
         f = self.inputs

@@ -28,11 +28,13 @@ MATERIAL_BUFFER = 7
 TRACE_LIST_BUFFER = 15   # (8..14: stages/trace.py's BVH and BRT buffers)
 SLOT_MATERIAL_BUFFER = 16
 SLOT_UV_BUFFER = 17
+SHOWN_LIST_BUFFER = 18   # stages/shown.py: the dense pixels the panel shows
 # image units
 KEY_IMAGE = 0
 LINK_IMAGE = 1
 ATTRIBUTE_IMAGE = 3      # (2: stages/trace.py's BRT image)
 SHOWN_IMAGE = 4          # stages/shown.py, while it is built
+COLOR_IMAGE = 5          # shade_list.comp: the two-pass path's colour array
 # texture units
 UNIT_REF_DEPTH = 0
 UNIT_REF_ATTRIBUTES = 1
@@ -75,7 +77,8 @@ def defines(**extra) -> dict:
         "STATS_BUFFER": STATS_BUFFER, "BOUNDS_BUFFER": BOUNDS_BUFFER, "MATERIAL_BUFFER": MATERIAL_BUFFER,
         "TRACE_LIST_BUFFER": TRACE_LIST_BUFFER, "SLOT_MATERIAL_BUFFER": SLOT_MATERIAL_BUFFER, "SLOT_UV_BUFFER": SLOT_UV_BUFFER,
         "ATTRIBUTE_IMAGE": ATTRIBUTE_IMAGE, "RESOLVE_FILL": RESOLVE_MODES["fill"], "RESOLVE_TRACE": RESOLVE_MODES["trace"], "KEY_IMAGE": KEY_IMAGE, "LINK_IMAGE": LINK_IMAGE,
-        "UNIT_SHOWN": UNIT_SHOWN,
+        "UNIT_SHOWN": UNIT_SHOWN, "SHOWN_LIST_BUFFER": SHOWN_LIST_BUFFER, "COLOR_IMAGE": COLOR_IMAGE,
+        "SHOWN_MARK": 0, "SHOWN_LIST": 1,
         "PHASE_EPS": float(PHASE_EPS), "FREE_INF": FREE_INF,
         "FILL_LINEAR": FILL_MODES["linear"], "FILL_BACKGROUND": FILL_MODES["background"],
         "SAME_SURFACE": float(SAME_SURFACE), "STRETCH_MAX": STRETCH_MAX, "RESAMPLE_SAME_SURFACE": float(RESAMPLE_SAME_SURFACE),

@@ -6,7 +6,9 @@ Two panel paths give the same panel, bit for bit:
   panel (3 shaded samples per panel pixel);
 - ``two-pass`` (``shade_colors`` then the colour interleave of stages/interleave.py):
   every dense pixel shaded once into an RGBA8 array, then interleaved; its cost
-  follows N x W x H.
+  follows N x W x H. For a panel frame HRT shades only the pixels the panel shows
+  (stages/shown.py, glsl/shade_list.comp, a compute pass over their list; 56 % of them
+  at the seed's rig), so there it costs less than the model below says.
 :func:`choose_panel_pass` picks per rig from measured per-sample costs
 (panel_cost.json, written by tools/panel_pass_cost.py). ``render_views`` is the
 evaluation path: the same shading for every pixel of every view, read back.
@@ -15,16 +17,19 @@ from __future__ import annotations
 
 import functools
 import json
+import math
 from importlib import resources
 
 import numpy as np
 
 from .. import gl
 from ..errors import HrtglError
-from .common import (MATERIAL_BUFFER, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_ATTRIBUTES, VIEW_BUFFER,
-                     defines, read_layers, set_camera, set_lights, set_uniform)
+from .common import (COLOR_IMAGE, MATERIAL_BUFFER, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_ATTRIBUTES,
+                     VIEW_BUFFER, barrier, defines, read_layers, set_camera, set_lights, set_uniform)
 
 EVAL_CHUNK = 64  # views written per layered draw in the evaluation path
+SHADE_LIST_WG = 64
+MAX_GROUPS_X = 65535   # GL's guaranteed workgroups per dispatch dimension
 PANEL_PASSES = ("fused", "two-pass")   # and "auto": choose_panel_pass
 PANEL_PASS_CHOICES = (*PANEL_PASSES, "auto")
 PANEL_COST_FILE = "panel_cost.json"
@@ -63,9 +68,13 @@ class DenseViewPasses:
     fragment into the panel, or every pixel of every view into an (N, H, W, 3) array.
     Subclasses bind their inputs in ``_prepare(prog, scene, cams, *inputs)``."""
 
-    def __init__(self, ctx, programs, extra_defines: dict, panel_shader: str, views_shader: str):
+    def __init__(self, ctx, programs, extra_defines: dict, panel_shader: str, views_shader: str,
+                 list_shader: str | None = None):
         self.ctx = ctx
         self.programs = programs
+        # a compute pass that shades listed pixels alone (the two-pass path of a panel frame)
+        self.list_prog = (programs.compute(list_shader, defines(WG_X=SHADE_LIST_WG, **extra_defines))
+                          if list_shader else None)
         self.panel_prog = programs.get(defines(**extra_defines), vertex_shader="fullscreen.vert",
                                        fragment_shader=panel_shader)
         self.views_prog = programs.get(defines(**extra_defines), vertex_shader="fullscreen.vert",
@@ -91,9 +100,12 @@ class DenseViewPasses:
         panel_map.bind(self.panel_prog, cams.rig.views)
         self.panel_vao.render(vertices=3)
 
-    def shade_colors(self, scene, cams, *inputs):
+    def shade_colors(self, scene, cams, *inputs, shown=None):
         """Every pixel of every view shaded once into an RGBA8 texture array of N layers
-        (the two-pass path's first pass; kept, and reallocated when N or W x H change)."""
+        (the two-pass path's first pass; kept, and reallocated when N or W x H change).
+        ``shown`` (a stages.shown.ShownSamples, where the passes have a list shader): only
+        the pixels the panel shows, the others left as they were (the interleave never
+        reads them)."""
         w, h = cams.rig.view_size
         n = cams.rig.views
         if self.colors is None or self.colors.size != (w, h, n):
@@ -101,6 +113,17 @@ class DenseViewPasses:
             self.colors = self.ctx.texture_array((w, h, n), 4, dtype="f1")
             self.colors.filter = (0x2600, 0x2600)  # GL_NEAREST
             self._colors_target = gl.LayeredTarget(self.ctx, (w, h), n, [self.colors], depth=False)
+        if shown is not None and self.list_prog is not None:
+            self._prepare(self.list_prog, scene, cams, *inputs)
+            shown.bind_list()
+            self.colors.bind_to_image(COLOR_IMAGE, read=False, write=True)
+            groups = math.ceil(shown.count / SHADE_LIST_WG)
+            gx = min(groups, MAX_GROUPS_X)
+            set_uniform(self.list_prog, "row_invocations", gx * SHADE_LIST_WG)
+            if groups:
+                self.list_prog.run(gx, math.ceil(groups / gx), 1)
+            barrier(self.ctx, "image", "texture")
+            return self.colors
         self._colors_target.use(clear=False)   # every pixel of every layer is written
         self._prepare(self.views_prog, scene, cams, *inputs)
         set_uniform(self.views_prog, "layer_base", 0)
@@ -142,6 +165,8 @@ class DenseViewPasses:
         self.views_vao.release()
         self.programs.put(self.panel_prog)
         self.programs.put(self.views_prog)
+        if self.list_prog is not None:
+            self.programs.put(self.list_prog)
         self.panel_vao = self.views_vao = None
 
 
@@ -152,7 +177,7 @@ class DeferredShading(DenseViewPasses):
 
     def __init__(self, ctx, programs, layout, refs: int, scene_defs: dict):
         super().__init__(ctx, programs, dict(N_REFS=refs, **scene_defs, **layout.defines()),
-                         "shade_interleave.frag", "shade_views.frag")
+                         "shade_interleave.frag", "shade_views.frag", "shade_list.comp")
 
     def _prepare(self, prog, scene, cams, view_buffer, gbuffers, dense, materials):
         gbuffers.bind()

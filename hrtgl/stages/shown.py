@@ -1,12 +1,14 @@
 """Which dense samples the panel shows (glsl/shown.comp): stage 4's subpixel -> view map
-read backwards, once per rig, into an r8ui array of the dense views' size (1 = shown).
+read backwards, once per rig, into an r8ui array of the dense views' size (1 = shown), and
+a list of those pixels.
 
-With it a panel frame traces only the pixels the panel shows (glsl/common_trace_list.glsl):
-the other pixels are never read by the panel passes, so the panel is the same, bit for bit
-(tests/test_resolve.py). The evaluation path (Renderer.views) traces every pixel. On the
-seed's rig (100 views of 1024x768 on the 8K panel) the panel shows 56 % of the dense
-samples; where each view pixel covers several panels subpixels of its view (100 views of
-512x384 there) it shows all of them, and nothing is saved.
+A panel frame traces only the shown pixels (glsl/common_trace_list.glsl) and, on the
+two-pass path, shades only the listed ones (glsl/shade_list.comp): the other pixels are
+never read by the panel passes, so the panel is the same, bit for bit
+(tests/test_resolve.py). The evaluation path (Renderer.views) traces and shades every
+pixel. On the seed's rig (100 views of 1024x768 on the 8K panel) the panel shows 56 % of
+the dense samples, at 200 views 28 %; where each view pixel covers several subpixels of its
+view (100 views of 512x384 there) it shows all of them, and nothing is saved.
 """
 from __future__ import annotations
 
@@ -14,13 +16,15 @@ import math
 
 import numpy as np
 
-from .common import SHOWN_IMAGE, barrier, defines
+from .. import gl
+from .common import SHOWN_IMAGE, SHOWN_LIST_BUFFER, barrier, defines, set_uniform
 
 SHOWN_WG = 64
+LIST_HEADER = 4   # uint: pixels listed
 
 
 class ShownSamples:
-    """The shown-sample mask of one rig's views on one panel."""
+    """The shown-sample mask and list of one rig's views on one panel."""
 
     def __init__(self, ctx, programs, panel_map, views: int, view_size):
         self.ctx = ctx
@@ -30,16 +34,38 @@ class ShownSamples:
         w, h = self.view_size
         self.texture = ctx.texture_array((w, h, self.views), 1, dtype="u1")
         self.texture.filter = (ctx.NEAREST, ctx.NEAREST)   # an integer texture: texelFetch only
-        self.prog = programs.compute("shown.comp", defines(WG_X=SHOWN_WG, SHOWN_IMAGE=SHOWN_IMAGE))
-        panel_map.bind(self.prog, self.views)
-        self.prog["view_size"].value = self.view_size
-        self.texture.bind_to_image(SHOWN_IMAGE, read=False, write=True)
-        pw, ph = panel_map.display.size
-        self.prog.run(math.ceil(pw / SHOWN_WG), ph, 1)
-        barrier(ctx, "image", "texture")
+        gl.clear_texture_u32(self.texture.glo, 0)
+        mark = programs.compute("shown.comp", defines(WG_X=SHOWN_WG, SHOWN_IMAGE=SHOWN_IMAGE, SHOWN_PASS=0))
+        listing = programs.compute("shown.comp", defines(WG_X=SHOWN_WG, SHOWN_IMAGE=SHOWN_IMAGE, SHOWN_PASS=1))
+        try:
+            panel_map.bind(mark, self.views)
+            pw, ph = panel_map.display.size
+            self.list = ctx.buffer(reserve=LIST_HEADER + 4 * min(w * h * self.views, 3 * pw * ph))
+            self.list.write(np.zeros(1, np.uint32).tobytes())
+            for prog in (mark, listing):
+                set_uniform(prog, "view_size", self.view_size)
+            self.texture.bind_to_image(SHOWN_IMAGE, read=False, write=True)
+            mark.run(math.ceil(pw / SHOWN_WG), ph, 1)
+            barrier(ctx, "image")
+            self.texture.bind_to_image(SHOWN_IMAGE, read=True, write=False)
+            self.list.bind_to_storage_buffer(SHOWN_LIST_BUFFER)
+            listing.run(math.ceil(w / SHOWN_WG), h, self.views)
+            barrier(ctx, "storage", "texture", "buffer")
+            self.count = int(np.frombuffer(self.list.read(size=LIST_HEADER), np.uint32)[0])
+        finally:
+            programs.put(mark)
+            programs.put(listing)
+
+    @property
+    def share(self) -> float:
+        """The share of the dense samples the panel shows."""
+        return self.count / (self.views * self.view_size[0] * self.view_size[1])
 
     def use(self, unit: int) -> None:
         self.texture.use(unit)
+
+    def bind_list(self) -> None:
+        self.list.bind_to_storage_buffer(SHOWN_LIST_BUFFER)
 
     def read(self) -> np.ndarray:
         """(N, H, W) bool, rows bottom-up (tests)."""
@@ -49,5 +75,5 @@ class ShownSamples:
     def release(self) -> None:
         if self.texture is not None:
             self.texture.release()
-            self.programs.put(self.prog)
-            self.texture = None
+            self.list.release()
+            self.texture = self.list = None
