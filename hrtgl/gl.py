@@ -74,6 +74,8 @@ def _gl():
             "glIsQuery": (ctypes.c_ubyte, [u]),
             "glGetIntegerv": (None, [u, ctypes.POINTER(i)]),
             "glActiveTexture": (None, [u]),
+            "glBindImageTexture": (None, [u, u, i, ctypes.c_ubyte, i, u, u]),
+            "glUseProgram": (None, [u]),
             "glGenQueries": (None, [i, ctypes.POINTER(u)]),
             "glDeleteQueries": (None, [i, ctypes.POINTER(u)]),
             "glBeginQuery": (None, [u, u]),
@@ -142,6 +144,20 @@ def bind_texture_array(unit: int, glo: int) -> None:
     g = _gl()
     g.glActiveTexture(GL_TEXTURE0 + unit)
     g.glBindTexture(GL_TEXTURE_2D_ARRAY, glo)
+
+
+GL_READ_ONLY = 0x88B8
+GL_R8UI = 0x8232
+
+
+def unbind_image(unit: int) -> None:
+    """Leave image unit ``unit`` empty (a texture left bound to one outlives its release)."""
+    _gl().glBindImageTexture(unit, 0, 0, 0, 0, GL_READ_ONLY, GL_R8UI)
+
+
+def unbind_program() -> None:
+    """No current program (a released program that is still current lives on until then)."""
+    _gl().glUseProgram(0)
 
 
 def copy_array_region(src: int, dst: int, dst_x: int, size: tuple[int, int], layers: int) -> None:

@@ -14,6 +14,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from . import gl
 from .cameras import CameraArray, check_in_view, guard_pixels
 from .context import create_context, renderer_string
 from .display import Display
@@ -289,6 +290,7 @@ class Renderer:
                 part.release()
                 setattr(self, name, None)
         self.programs.release()
+        gl.unbind_program()   # the last one used would outlive its release while current
         self.timer.release()
         if self._own_ctx:
             self.ctx.release()

@@ -123,6 +123,7 @@ class DenseViewPasses:
             if groups:
                 self.list_prog.run(gx, math.ceil(groups / gx), 1)
             barrier(self.ctx, "image", "texture")
+            gl.unbind_image(COLOR_IMAGE)
             return self.colors
         self._colors_target.use(clear=False)   # every pixel of every layer is written
         self._prepare(self.views_prog, scene, cams, *inputs)

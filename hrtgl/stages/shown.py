@@ -51,6 +51,7 @@ class ShownSamples:
             self.list.bind_to_storage_buffer(SHOWN_LIST_BUFFER)
             listing.run(math.ceil(w / SHOWN_WG), h, self.views)
             barrier(ctx, "storage", "texture", "buffer")
+            gl.unbind_image(SHOWN_IMAGE)
             self.count = int(np.frombuffer(self.list.read(size=LIST_HEADER), np.uint32)[0])
         finally:
             programs.put(mark)
