@@ -67,14 +67,16 @@ vec4 triangle_plane_hit(int slot, vec3 o, vec3 d) {
 
 // A view's pixel-centre ray (trace_pixel) covers what the rasterizer would: every triangle
 // the ray meets within TIE_NEAR (barycentric) of an edge is projected into the view and
-// tested there (one it meets farther inside every edge is covered at once), near an edge with its corners snapped to the rasterizer's 1/SUBPIXEL-pixel grid,
-// edge functions at the pixel centre in double precision (exact for those integers), and a
+// tested there, near an edge with its corners snapped to the rasterizer's 1/SUBPIXEL-pixel
+// grid, edge functions at the pixel centre in double precision (exact for those integers), and a
 // centre on an edge covered only by a left edge (the triangle lies to its right) or a
 // horizontal edge with the triangle above it (FLAT_EDGE_COVERS_ABOVE, window y up; measured
 // on llvmpipe, tests/test_raster_rule.py). Without this a ray through a centre on an edge
 // meets both triangles or neither, and near an edge (a sliver seen edge-on, a wall's edge
 // in a symmetric rig) the ray and the snapped edge disagree: one column of wall where the
-// rasterizer shows what lies behind.
+// rasterizer shows what lies behind. A hit farther inside every edge is the ray's own
+// (hit_triangle); on a triangle under about a tenth of a pixel that can differ from the
+// snapped test (bumpy, seed rig: 58 of 99.5 M subpixels), which the city's slivers prefer.
 bool tie_rule = false;
 int tie_view;
 vec2 tie_centre;      // window coordinates of the pixel centre
@@ -158,11 +160,14 @@ struct Pending {
     vec2 uv;
     bool front;
 };
-int tie_pending;                // pending hits kept: pend[0 .. tie_pending - 1]
+int tie_pending;                // pending hits kept: pend0, then pend1
 bool tie_overflow;              // more were met than kept (the farther ones were dropped)
 float tie_after_t;              // only hits behind (tie_after_t, tie_after_slot) are kept
 int tie_after_slot;
-Pending pend0, pend1;           // TIE_PENDING = 2
+Pending pend0, pend1;
+#if TIE_PENDING != 2
+#error "keep_pending keeps two: pend0 and pend1 (hrtgl/stages/trace.py TIE_PENDING)"
+#endif
 
 bool later(float t, int slot, float than_t, int than_slot) {   // (t, slot) ordered after
     return t > than_t || (t == than_t && slot > than_slot);
