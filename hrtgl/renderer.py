@@ -49,9 +49,10 @@ class Renderer:
     stages/resolve.py). DIBR always fills (it has no G-buffer to trace into). ``meshes``:
     the scene objects' MeshData (meshes.build_mesh, in order) when the caller has built them
     (the commands do, for hrtgl.preflight); by default they are built here.
-    ``shown_only``: with resolve 'trace', a panel frame traces only the dense pixels
-    the panel shows (stages/shown.py; the same panel, bit for bit); views() always traces
-    every pixel. False traces every pixel for the panel too.
+    ``shown_only``: an HRT panel frame traces (resolve 'trace') and, on the two-pass
+    path, shades only the dense pixels the panel shows (stages/shown.py; the same panel,
+    bit for bit); views() always traces and shades every pixel. False: every pixel for the
+    panel too.
     """
 
     def __init__(self, scene: Scene, display: Display, rig: Rig | None = None, *, method: str = "hrt",

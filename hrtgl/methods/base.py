@@ -66,7 +66,8 @@ class FrameInputs:
     ``cams``, ``layout`` (the depth-key layout), ``view_buffer`` / ``ref_buffer`` (the views'
     and the references' camera records), and the options ``fill``, ``resolve``,
     ``free_space`` (resolved), ``warp_refs``, ``panel_pass`` (as asked: fused, two-pass or
-    auto) and ``shown_only`` (a panel frame traces only the pixels the panel shows)."""
+    auto) and ``shown_only`` (an HRT panel frame traces, and on the two-pass path shades,
+    only the pixels the panel shows)."""
     ctx: moderngl.Context
     programs: ProgramCache
     timer: StageTimer
