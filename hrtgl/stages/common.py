@@ -48,6 +48,8 @@ UNIT_HIT_TEXTURES = 8   # 8 .. 8 + HIT_TEXTURE_LIMIT - 1: the textures of traced
 HIT_TEXTURE_LIMIT = 16  # (GL guarantees 16 texture units to a compute shader; llvmpipe has 32)
 
 REPROJECT_WG = (64, 1)
+MAX_GROUPS = 65535     # GL_MAX_COMPUTE_WORK_GROUP_COUNT, the least a GL 4.3 implementation allows
+SHOWN_PASSES = {"mark": 0, "list": 1}   # shown.comp's SHOWN_PASS values (stages/shown.py)
 HOLEFILL_WG = 64
 BOUNDS_BLOCK = 16  # reference columns per block minimum of the free-space test
 FREE_INF = 3.0e38  # the view depth the free-space test gives "nothing drawn"
@@ -78,7 +80,7 @@ def defines(**extra) -> dict:
         "TRACE_LIST_BUFFER": TRACE_LIST_BUFFER, "SLOT_MATERIAL_BUFFER": SLOT_MATERIAL_BUFFER, "SLOT_UV_BUFFER": SLOT_UV_BUFFER,
         "ATTRIBUTE_IMAGE": ATTRIBUTE_IMAGE, "RESOLVE_FILL": RESOLVE_MODES["fill"], "RESOLVE_TRACE": RESOLVE_MODES["trace"], "KEY_IMAGE": KEY_IMAGE, "LINK_IMAGE": LINK_IMAGE,
         "UNIT_SHOWN": UNIT_SHOWN, "SHOWN_LIST_BUFFER": SHOWN_LIST_BUFFER, "COLOR_IMAGE": COLOR_IMAGE,
-        "SHOWN_MARK": 0, "SHOWN_LIST": 1,
+        "SHOWN_IMAGE": SHOWN_IMAGE, "SHOWN_MARK": SHOWN_PASSES["mark"], "SHOWN_LIST": SHOWN_PASSES["list"],
         "PHASE_EPS": float(PHASE_EPS), "FREE_INF": FREE_INF,
         "FILL_LINEAR": FILL_MODES["linear"], "FILL_BACKGROUND": FILL_MODES["background"],
         "SAME_SURFACE": float(SAME_SURFACE), "STRETCH_MAX": STRETCH_MAX, "RESAMPLE_SAME_SURFACE": float(RESAMPLE_SAME_SURFACE),

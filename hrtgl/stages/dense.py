@@ -19,7 +19,7 @@ import numpy as np
 from .. import gl
 from ..cameras import warp_spans
 from ..errors import HrtglError
-from .common import (RESOLVE_MODES, BOUNDS_BLOCK, BOUNDS_BUFFER, CRACK_SURFACE, FILL_MODES, HOLEFILL_WG, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, REF_OF_RANK_BUFFER, REPROJECT_WG,
+from .common import (RESOLVE_MODES, BOUNDS_BLOCK, BOUNDS_BUFFER, CRACK_SURFACE, FILL_MODES, HOLEFILL_WG, MAX_GROUPS, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, REF_OF_RANK_BUFFER, REPROJECT_WG,
                      STATS_BUFFER, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_DEPTH, barrier, defines,
                      set_camera, set_uniform)
 
@@ -30,7 +30,6 @@ MAX_DEPTH_BITS = 20    # float32 log() resolves ~1e-7 of the log range: finer bi
 FAR_ROWS_BUFFER = 7    # emptyrows.comp -> farwarp.comp: the target pixels the bracketing pair left empty
 EMPTYROWS_WG = 32      # invocations of 32 pixels each: a 1024-pixel row per workgroup
 FARWARP_WG = 16       # a workgroup per listed row: few invocations, each over several blocks
-MAX_GROUPS = 65535     # GL_MAX_COMPUTE_WORK_GROUP_COUNT, the least a GL 4.3 implementation allows
 
 
 @dataclass(frozen=True)

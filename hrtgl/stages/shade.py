@@ -24,12 +24,11 @@ import numpy as np
 
 from .. import gl
 from ..errors import HrtglError
-from .common import (COLOR_IMAGE, MATERIAL_BUFFER, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_ATTRIBUTES,
+from .common import (COLOR_IMAGE, MATERIAL_BUFFER, MAX_GROUPS, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_ATTRIBUTES,
                      VIEW_BUFFER, barrier, defines, read_layers, set_camera, set_lights, set_uniform)
 
 EVAL_CHUNK = 64  # views written per layered draw in the evaluation path
 SHADE_LIST_WG = 64
-MAX_GROUPS_X = 65535   # GL's guaranteed workgroups per dispatch dimension
 PANEL_PASSES = ("fused", "two-pass")   # and "auto": choose_panel_pass
 PANEL_PASS_CHOICES = (*PANEL_PASSES, "auto")
 PANEL_COST_FILE = "panel_cost.json"
@@ -118,7 +117,7 @@ class DenseViewPasses:
             shown.bind_list()
             self.colors.bind_to_image(COLOR_IMAGE, read=False, write=True)
             groups = math.ceil(shown.count / SHADE_LIST_WG)
-            gx = min(groups, MAX_GROUPS_X)
+            gx = min(groups, MAX_GROUPS)
             set_uniform(self.list_prog, "row_invocations", gx * SHADE_LIST_WG)
             if groups:
                 self.list_prog.run(gx, math.ceil(groups / gx), 1)

@@ -17,7 +17,7 @@ import math
 import numpy as np
 
 from .. import gl
-from .common import SHOWN_IMAGE, SHOWN_LIST_BUFFER, barrier, defines, set_uniform
+from .common import SHOWN_IMAGE, SHOWN_LIST_BUFFER, SHOWN_PASSES, barrier, defines, set_uniform
 
 SHOWN_WG = 64
 LIST_HEADER = 4   # uint: pixels listed
@@ -35,8 +35,8 @@ class ShownSamples:
         self.texture = ctx.texture_array((w, h, self.views), 1, dtype="u1")
         self.texture.filter = (ctx.NEAREST, ctx.NEAREST)   # an integer texture: texelFetch only
         gl.clear_texture_u32(self.texture.glo, 0)
-        mark = programs.compute("shown.comp", defines(WG_X=SHOWN_WG, SHOWN_IMAGE=SHOWN_IMAGE, SHOWN_PASS=0))
-        listing = programs.compute("shown.comp", defines(WG_X=SHOWN_WG, SHOWN_IMAGE=SHOWN_IMAGE, SHOWN_PASS=1))
+        mark = programs.compute("shown.comp", defines(WG_X=SHOWN_WG, SHOWN_PASS=SHOWN_PASSES["mark"]))
+        listing = programs.compute("shown.comp", defines(WG_X=SHOWN_WG, SHOWN_PASS=SHOWN_PASSES["list"]))
         try:
             panel_map.bind(mark, self.views)
             pw, ph = panel_map.display.size
@@ -56,11 +56,6 @@ class ShownSamples:
         finally:
             programs.put(mark)
             programs.put(listing)
-
-    @property
-    def share(self) -> float:
-        """The share of the dense samples the panel shows."""
-        return self.count / (self.views * self.view_size[0] * self.view_size[1])
 
     def use(self, unit: int) -> None:
         self.texture.use(unit)
