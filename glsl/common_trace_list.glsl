@@ -14,7 +14,9 @@ layout(binding = UNIT_SHOWN) uniform usampler2DArray shown_samples;
 
 // List pixel (x, y) of view v for tracing; false (nothing written) past the capacity.
 bool list_for_trace(int x, int y, int v) {
+#if EDGES_OVER != EDGES_SHOWN   // (edges.comp over the shown list: every pixel is shown)
     if (shown_only && texelFetch(shown_samples, ivec3(x, y, v), 0).r == 0u) return true;
+#endif
     uint slot = atomicAdd(dispatch.w, 1u);
     if (slot >= uint(TRACE_CAPACITY)) return false;
     if (slot % uint(RESOLVE_WG) == 0u) atomicAdd(dispatch.x, 1u);

@@ -18,8 +18,11 @@
 // listed hole, and either pixel of a depth step in the target row (below, where they are
 // tested).
 // Rows map onto rows (horizontal parallax), so only steps along the row matter. One
-// invocation per pixel; it reads the keys as the hole fill left them (listing writes
-// nothing into the dense views).
+// invocation per pixel (EDGES_OVER == EDGES_ALL), or, for a panel frame, per pixel of the
+// shown list (EDGES_OVER == EDGES_SHOWN: shown.comp's (v * H + y) * W + x; the pixels the
+// panel never shows would be passed over when listed, so their tests are skipped, and
+// llvmpipe saves only what a pass never runs); it reads the keys as the hole fill left
+// them (listing writes nothing into the dense views).
 layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 
 #include "common_camera.glsl"
@@ -61,9 +64,21 @@ bool step_to(uint key, uint neighbour) {
         && (in_front(neighbour, key) || behind(neighbour, key));
 }
 
+#if EDGES_OVER == EDGES_SHOWN
+layout(std430, binding = SHOWN_LIST_BUFFER) readonly buffer ShownList { uint shown_count; uint shown_entries[]; };
+uniform int row_invocations;   // invocations per row of the dispatch (its x size times WG_X)
+#endif
+
 void main() {
+#if EDGES_OVER == EDGES_SHOWN
+    uint i = gl_GlobalInvocationID.y * uint(row_invocations) + gl_GlobalInvocationID.x;
+    if (i >= shown_count) return;
+    uint e = shown_entries[i];
+    ivec3 g = ivec3(int(e % uint(VIEW_W)), int((e / uint(VIEW_W)) % uint(VIEW_H)), int(e / uint(VIEW_W * VIEW_H)));
+#else
     ivec3 g = ivec3(gl_GlobalInvocationID);
     if (g.x >= VIEW_W) return;
+#endif
     uint key = imageLoad(dense_keys, g).r;
     uint link = imageLoad(dense_links, g).r;
     // holes (filled with a link, or listed already: EMPTY_KEY) are not ours

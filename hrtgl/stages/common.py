@@ -5,6 +5,7 @@ here and reaches the shaders through :func:`defines`.
 """
 from __future__ import annotations
 
+import math
 import time
 from contextlib import contextmanager
 
@@ -50,6 +51,7 @@ HIT_TEXTURE_LIMIT = 16  # (GL guarantees 16 texture units to a compute shader; l
 REPROJECT_WG = (64, 1)
 MAX_GROUPS = 65535     # GL_MAX_COMPUTE_WORK_GROUP_COUNT, the least a GL 4.3 implementation allows
 SHOWN_PASSES = {"mark": 0, "list": 1}   # shown.comp's SHOWN_PASS values (stages/shown.py)
+EDGES_OVERS = {"all": 0, "shown": 1}     # edges.comp's EDGES_OVER values: every dense pixel, the shown list
 HOLEFILL_WG = 64
 BOUNDS_BLOCK = 16  # reference columns per block minimum of the free-space test
 FREE_INF = 3.0e38  # the view depth the free-space test gives "nothing drawn"
@@ -81,6 +83,7 @@ def defines(**extra) -> dict:
         "ATTRIBUTE_IMAGE": ATTRIBUTE_IMAGE, "RESOLVE_FILL": RESOLVE_MODES["fill"], "RESOLVE_TRACE": RESOLVE_MODES["trace"], "KEY_IMAGE": KEY_IMAGE, "LINK_IMAGE": LINK_IMAGE,
         "UNIT_SHOWN": UNIT_SHOWN, "SHOWN_LIST_BUFFER": SHOWN_LIST_BUFFER, "COLOR_IMAGE": COLOR_IMAGE,
         "SHOWN_IMAGE": SHOWN_IMAGE, "SHOWN_MARK": SHOWN_PASSES["mark"], "SHOWN_LIST": SHOWN_PASSES["list"],
+        "EDGES_ALL": EDGES_OVERS["all"], "EDGES_SHOWN": EDGES_OVERS["shown"], "EDGES_OVER": EDGES_OVERS["all"],
         "PHASE_EPS": float(PHASE_EPS), "FREE_INF": FREE_INF,
         "FILL_LINEAR": FILL_MODES["linear"], "FILL_BACKGROUND": FILL_MODES["background"],
         "SAME_SURFACE": float(SAME_SURFACE), "STRETCH_MAX": STRETCH_MAX, "RESAMPLE_SAME_SURFACE": float(RESAMPLE_SAME_SURFACE),
@@ -106,6 +109,17 @@ def set_uniform(prog, name: str, value) -> None:
         u.write(value.tobytes())
     else:
         u.value = value
+
+
+def run_over_list(prog, count: int, wg: int) -> None:
+    """Dispatch ``prog`` (local size ``wg``) with one invocation per entry of a list of
+    ``count``: in rows of at most MAX_GROUPS workgroups, whose invocations the shader
+    numbers with its ``row_invocations`` uniform (shade_list.comp, edges.comp)."""
+    groups = math.ceil(count / wg)
+    gx = min(groups, MAX_GROUPS)
+    set_uniform(prog, "row_invocations", gx * wg)
+    if groups:
+        prog.run(gx, math.ceil(groups / gx), 1)
 
 
 def set_matrix(prog, name: str, m: np.ndarray) -> None:

@@ -26,8 +26,9 @@ import numpy as np
 from ..rig import MAX_TEXTURE_BYTES, MAX_VIEWS
 from .dense import same_surface_bins
 from .gbuffer import BYTES_PER_TEXEL
-from .common import (ATTRIBUTE_IMAGE, CRACK_SURFACE, KEY_IMAGE, LINK_IMAGE, RESOLVE_WG, SAME_SURFACE, TRACE_LIST_BUFFER,
-                     UNIT_REF_ATTRIBUTES, UNIT_SHOWN, barrier, defines, set_camera, set_uniform)
+from .common import (ATTRIBUTE_IMAGE, CRACK_SURFACE, EDGES_OVERS, KEY_IMAGE, LINK_IMAGE, RESOLVE_WG, SAME_SURFACE,
+                     TRACE_LIST_BUFFER, UNIT_REF_ATTRIBUTES, UNIT_SHOWN, barrier, defines, run_over_list, set_camera,
+                     set_uniform)
 
 LIST_HEADER = 16   # uvec4: workgroups x, y, z of resolve.comp, pixels listed
 TRACE_SHARE = 0.30  # room for tracing this share of all dense pixels (deep at 100x512x384 lists 22 %) ...
@@ -99,26 +100,35 @@ class TraceResolve:
         self.prog = programs.compute("resolve.comp", defines(N_REFS=refs, WG_X=RESOLVE_WG, **bvh.defines(),
                                                              **layout.defines(), **trace_list.defines()))
         near, far = cams.camera.near, cams.camera.far
-        self.edges = programs.compute("edges.comp", defines(N_REFS=refs, WG_X=EDGES_WG, VIEW_W=w, SAME_CENTRE=SAME_CENTRE,
-                                                            CREASE_COS=CREASE_COS, SANDWICH_REACH=SANDWICH_REACH,
-                                                            SAME_SURFACE_BINS=same_surface_bins(layout, near, far, SAME_SURFACE),
-                                                            CRACK_SURFACE_BINS=same_surface_bins(layout, near, far, CRACK_SURFACE),
-                                                            **layout.defines(), **trace_list.defines()))
-        for prog in (self.prog, self.edges):
+        edges = dict(N_REFS=refs, WG_X=EDGES_WG, VIEW_W=w, VIEW_H=h, SAME_CENTRE=SAME_CENTRE, CREASE_COS=CREASE_COS,
+                     SANDWICH_REACH=SANDWICH_REACH, SAME_SURFACE_BINS=same_surface_bins(layout, near, far, SAME_SURFACE),
+                     CRACK_SURFACE_BINS=same_surface_bins(layout, near, far, CRACK_SURFACE),
+                     **layout.defines(), **trace_list.defines())
+        # over every dense pixel (Renderer.views), and over the shown list (a panel frame)
+        self.edges = programs.compute("edges.comp", defines(**edges))
+        self.edges_shown = programs.compute("edges.comp", defines(**dict(edges, EDGES_OVER=EDGES_OVERS["shown"])))
+        for prog in (self.prog, self.edges, self.edges_shown):
             set_uniform(prog, "ref_view", np.asarray(cams.rig.ref_views, dtype=np.int32))
 
     def list_edges(self, gbuffers, dense, cams) -> None:
-        """edges.comp: list the silhouette pixels (after the hole fill listed the holes)."""
+        """edges.comp: list the silhouette pixels (after the hole fill listed the holes);
+        where the dense stage's trace list takes only shown pixels, over the shown list."""
         w, h = cams.rig.view_size
-        set_camera(self.edges, cams)
-        set_uniform(self.edges, "px_per_unit", float(w / cams.zpp_width))
-        set_uniform(self.edges, "ref_attributes", UNIT_REF_ATTRIBUTES)
+        shown = dense.trace_list.shown
+        prog = self.edges if shown is None else self.edges_shown
+        set_camera(prog, cams)
+        set_uniform(prog, "px_per_unit", float(w / cams.zpp_width))
+        set_uniform(prog, "ref_attributes", UNIT_REF_ATTRIBUTES)
         gbuffers.attributes.use(UNIT_REF_ATTRIBUTES)
         dense.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
         dense.links.bind_to_image(LINK_IMAGE, read=True, write=True)
-        dense.trace_list.bind(self.edges)
+        dense.trace_list.bind(prog)
         barrier(self.ctx, "image", "storage")
-        self.edges.run(math.ceil(w / EDGES_WG), h, cams.rig.views)
+        if shown is None:
+            prog.run(math.ceil(w / EDGES_WG), h, cams.rig.views)
+            return
+        shown.bind_list()
+        run_over_list(prog, shown.count, EDGES_WG)
 
     def run(self, gbuffers, dense, cams, frame: int) -> None:
         self.bvh.set_frame(frame)
@@ -146,4 +156,5 @@ class TraceResolve:
         if self.prog is not None:
             self.programs.put(self.prog)
             self.programs.put(self.edges)
+            self.programs.put(self.edges_shown)
             self.prog = None

@@ -24,8 +24,8 @@ import numpy as np
 
 from .. import gl
 from ..errors import HrtglError
-from .common import (COLOR_IMAGE, MATERIAL_BUFFER, MAX_GROUPS, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_ATTRIBUTES,
-                     VIEW_BUFFER, barrier, defines, read_layers, set_camera, set_lights, set_uniform)
+from .common import (COLOR_IMAGE, MATERIAL_BUFFER, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_ATTRIBUTES, VIEW_BUFFER,
+                     barrier, defines, read_layers, run_over_list, set_camera, set_lights, set_uniform)
 
 EVAL_CHUNK = 64  # views written per layered draw in the evaluation path
 SHADE_LIST_WG = 64
@@ -116,11 +116,7 @@ class DenseViewPasses:
             self._prepare(self.list_prog, scene, cams, *inputs)
             shown.bind_list()
             self.colors.bind_to_image(COLOR_IMAGE, read=False, write=True)
-            groups = math.ceil(shown.count / SHADE_LIST_WG)
-            gx = min(groups, MAX_GROUPS)
-            set_uniform(self.list_prog, "row_invocations", gx * SHADE_LIST_WG)
-            if groups:
-                self.list_prog.run(gx, math.ceil(groups / gx), 1)
+            run_over_list(self.list_prog, shown.count, SHADE_LIST_WG)
             barrier(self.ctx, "image", "texture")
             gl.unbind_image(COLOR_IMAGE)
             return self.colors
