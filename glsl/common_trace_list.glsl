@@ -4,7 +4,7 @@
 // listed pixel's key and link.
 #include "common_trace.glsl"
 
-// dispatch: resolve.comp's workgroups x, y, z, and the pixels listed (may pass the capacity).
+// dispatch: resolve.comp's workgroups x, y, z (it sizes them), and the pixels listed (may pass the capacity).
 layout(std430, binding = TRACE_LIST_BUFFER) buffer TraceList { uvec4 dispatch; uvec2 entries[]; };
 // For a panel frame, only the pixels the panel shows (stages/shown.py) are traced: a pixel
 // it never shows is passed over as if listed, so it stays a hole (shaded as background,
@@ -19,7 +19,6 @@ bool list_for_trace(int x, int y, int v) {
 #endif
     uint slot = atomicAdd(dispatch.w, 1u);
     if (slot >= uint(TRACE_CAPACITY)) return false;
-    if (slot % uint(RESOLVE_WG) == 0u) atomicAdd(dispatch.x, 1u);
     entries[slot] = uvec2(uint(v), uint(x) | (uint(y) << 16));
     return true;
 }

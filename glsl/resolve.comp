@@ -4,7 +4,10 @@
 // them instead of filling them along the row) get a real G-buffer sample: the target
 // view's own ray through the pixel centre, traced against the scene's BVHs
 // (common_bvh.glsl), as a rasterizer of that view would see it. One invocation per listed
-// pixel, dispatched indirectly with holefill's count, so the cost follows their number.
+// pixel, dispatched indirectly with holefill's count, so the cost follows their number:
+// RESOLVE_STEP == RESOLVE_SIZE, one invocation, writes that dispatch's size from the
+// count (rows of at most MAX_GROUPS workgroups: GL's least limit of a dispatch's x size),
+// RESOLVE_STEP == RESOLVE_RAYS traces.
 // The sample goes into the attribute array's layers past the references, at the pixel's
 // list slot (which its link holds), so shading reads it like any other sample. A textured
 // surface takes its texture colour as the rasterizer would sample it (common_hit_surface.glsl);
@@ -12,6 +15,17 @@
 // that sees the hit point (same depth within RESAMPLE_SAME_SURFACE), else the texture's mean
 // colour.
 layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
+
+#if RESOLVE_STEP == RESOLVE_SIZE
+// dispatch: x, y, z = workgroups of the trace, w = pixels listed (may pass the capacity)
+layout(std430, binding = TRACE_LIST_BUFFER) buffer TraceList { uvec4 dispatch; };
+
+void main() {
+    uint groups = (min(dispatch.w, uint(TRACE_CAPACITY)) + uint(RESOLVE_WG) - 1u) / uint(RESOLVE_WG);
+    uint x = min(groups, uint(MAX_GROUPS));
+    dispatch.xyz = uvec3(x, x == 0u ? 1u : (groups + x - 1u) / x, 1u);
+}
+#else
 
 #include "common_camera.glsl"
 #include "common_gbuffer.glsl"
@@ -27,7 +41,7 @@ layout(rgba32ui, binding = ATTRIBUTE_IMAGE) uniform writeonly uimage2DArray trac
 uniform usampler2DArray ref_attributes;   // the same array: the references' layers are read
 uniform int ref_view[N_REFS];              // camera index of each reference
 uniform float px_per_unit;                 // W / w_zpp
-// dispatch: x = workgroups of this pass, y = z = 1, w = pixels listed (may pass the capacity)
+// dispatch: x, y, z = workgroups of this pass (RESOLVE_SIZE), w = pixels listed (may pass the capacity)
 layout(std430, binding = TRACE_LIST_BUFFER) readonly buffer TraceList { uvec4 dispatch; uvec2 entries[]; };
 uniform ivec2 view_size;
 
@@ -52,7 +66,7 @@ vec3 texture_color_from_references(int n, ivec2 px, float z, vec3 fallback) {
 }
 
 void main() {
-    int i = int(gl_GlobalInvocationID.x);
+    int i = int((gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x) * gl_WorkGroupSize.x + gl_LocalInvocationID.x);
     if (i >= min(int(dispatch.w), TRACE_CAPACITY)) return;
     uvec2 e = entries[i];
     int view = int(e.x);
@@ -83,3 +97,4 @@ void main() {
     imageStore(dense_keys, ivec3(px, view), uvec4(key));
     imageStore(dense_links, ivec3(px, view), uvec4(uint(i)));   // the traced sample's slot
 }
+#endif

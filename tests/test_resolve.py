@@ -182,6 +182,24 @@ def test_a_panel_frame_traces_only_what_the_panel_shows(ctx, small_display, knot
         assert shown.dense_stats()["traced"] == traced_every
 
 
+def test_list_dispatches_split_into_rows_give_the_same_frame(ctx, small_display, knot, monkeypatch):
+    """GL guarantees only 65535 workgroups along a dispatch's x, fewer than a large trace
+    list or shown list needs: the trace (sized on the GPU by resolve.comp's RESOLVE_SIZE
+    step), edges.comp and the list shading go in rows of at most MAX_GROUPS workgroups.
+    With MAX_GROUPS = 3 every one of them takes several rows, and the frame is the same."""
+    import hrtgl.stages.common as common
+    kw = dict(ctx=ctx, views=8, view_size=(256, 192), resolve="trace", panel_pass="two-pass")
+    with Renderer(knot, small_display, **kw) as r:
+        panel, views = r.panel(0), r.views(0)
+        traced = r.dense_stats()["traced"]
+    assert traced > 3 * 64 * 2
+    monkeypatch.setattr(common, "MAX_GROUPS", 3)
+    with Renderer(knot, small_display, **kw) as r:
+        assert np.array_equal(r.panel(0), panel)
+        assert np.array_equal(r.views(0), views)
+        assert r.dense_stats()["traced"] == traced
+
+
 def test_the_shown_mask_is_the_panel_map_read_backwards(ctx, small_display, knot):
     """Every subpixel's (view, source pixel) by the numpy view map is marked, and nothing else."""
     views, (w, h) = 8, (200, 150)

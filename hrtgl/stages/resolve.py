@@ -26,9 +26,9 @@ import numpy as np
 from ..rig import MAX_TEXTURE_BYTES, MAX_VIEWS
 from .dense import same_surface_bins
 from .gbuffer import BYTES_PER_TEXEL
-from .common import (ATTRIBUTE_IMAGE, CRACK_SURFACE, EDGES_OVERS, KEY_IMAGE, LINK_IMAGE, RESOLVE_WG, SAME_SURFACE,
-                     TRACE_LIST_BUFFER, UNIT_REF_ATTRIBUTES, UNIT_SHOWN, barrier, defines, run_over_list, set_camera,
-                     set_uniform)
+from .common import (ATTRIBUTE_IMAGE, CRACK_SURFACE, EDGES_OVERS, KEY_IMAGE, LINK_IMAGE, RESOLVE_STEPS, RESOLVE_WG,
+                     SAME_SURFACE, TRACE_LIST_BUFFER, UNIT_REF_ATTRIBUTES, UNIT_SHOWN, barrier, defines,
+                     run_over_list, set_camera, set_uniform)
 
 LIST_HEADER = 16   # uvec4: workgroups x, y, z of resolve.comp, pixels listed
 TRACE_SHARE = 0.30  # room for tracing this share of all dense pixels (deep at 100x512x384 lists 22 %) ...
@@ -97,8 +97,9 @@ class TraceResolve:
         self.bvh = bvh
         refs = cams.rig.refs
         w, h = cams.rig.view_size
-        self.prog = programs.compute("resolve.comp", defines(N_REFS=refs, WG_X=RESOLVE_WG, **bvh.defines(),
-                                                             **layout.defines(), **trace_list.defines()))
+        trace = dict(N_REFS=refs, WG_X=RESOLVE_WG, **bvh.defines(), **layout.defines(), **trace_list.defines())
+        self.prog = programs.compute("resolve.comp", defines(**dict(trace, RESOLVE_STEP=RESOLVE_STEPS["rays"])))
+        self.size_prog = programs.compute("resolve.comp", defines(**dict(trace, WG_X=1, RESOLVE_STEP=RESOLVE_STEPS["size"])))
         near, far = cams.camera.near, cams.camera.far
         edges = dict(N_REFS=refs, WG_X=EDGES_WG, VIEW_W=w, VIEW_H=h, SAME_CENTRE=SAME_CENTRE, CREASE_COS=CREASE_COS,
                      SANDWICH_REACH=SANDWICH_REACH, SAME_SURFACE_BINS=same_surface_bins(layout, near, far, SAME_SURFACE),
@@ -142,6 +143,8 @@ class TraceResolve:
         dense.links.bind_to_image(LINK_IMAGE, read=True, write=True)   # a traced pixel's link: its slot
         gbuffers.attributes.bind_to_image(ATTRIBUTE_IMAGE, read=False, write=True)
         dense.trace_list.bind(self.prog)
+        barrier(self.ctx, "storage")
+        self.size_prog.run(1, 1, 1)
         barrier(self.ctx, "command", "storage", "image")
         self.prog.run_indirect(dense.trace_list.buffer, offset=0)
         barrier(self.ctx, "image", "texture")
@@ -155,6 +158,7 @@ class TraceResolve:
     def release(self) -> None:
         if self.prog is not None:
             self.programs.put(self.prog)
+            self.programs.put(self.size_prog)
             self.programs.put(self.edges)
             self.programs.put(self.edges_shown)
             self.prog = None
