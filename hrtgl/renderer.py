@@ -174,7 +174,7 @@ class Renderer:
         """The panel path ('fused' or 'two-pass') ``method`` takes at the current rig."""
         method = method or self.method
         self._check_method(method)
-        return panel_path(REGISTRY[method], self.panel_pass, self.rig, self.display.size)
+        return panel_path(REGISTRY[method], self.panel_pass, self.rig, self.display, self.shown_only)
 
     @property
     def free_space(self) -> bool:

@@ -12,6 +12,7 @@ from hrtgl.errors import HrtglError
 from hrtgl.renderer import Renderer
 from hrtgl.scene import load_scene
 from hrtgl.stages.shade import PANEL_PASSES, choose_panel_pass, panel_cost
+from hrtgl.stages.shown import shown_share
 
 
 @pytest.mark.parametrize("method", ["hrt", "dibr"])
@@ -36,13 +37,16 @@ def test_both_panel_paths_give_the_same_panel(ctx, small_display, method, scene_
 
 
 def test_auto_follows_the_cost_model():
-    cost = {"methods": {"hrt": {"fused_ns_per_subpixel": 50.0, "shade_ns_per_pixel": 40.0,
+    cost = {"methods": {"hrt": {"fused_ns_per_subpixel": 50.0, "shade_ns_per_sample": 40.0,
                                 "interleave_ns_per_subpixel": 5.0}}}
     panel = (100, 100)                       # 30,000 subpixels: fused 1.5 ms
     # two-pass: 40 x N x W x H + 5 x 30,000 ns; cheaper while N x W x H < 33,750
     assert choose_panel_pass("auto", "hrt", 32, (32, 32), panel, cost) == "two-pass"   # 32,768 px
     assert choose_panel_pass("auto", "hrt", 33, (32, 32), panel, cost) == "fused"      # 33,792 px
     assert choose_panel_pass("auto", "hrt", 1, (16, 16), panel, cost) == "two-pass"
+    # shading only the half the panel shows: cheaper while N x W x H < 67,500
+    assert choose_panel_pass("auto", "hrt", 64, (32, 32), panel, cost, shaded_share=0.5) == "two-pass"
+    assert choose_panel_pass("auto", "hrt", 66, (32, 32), panel, cost, shaded_share=0.5) == "fused"
     for name in PANEL_PASSES:
         assert choose_panel_pass(name, "hrt", 1, (16, 16), panel, cost) == name
 
@@ -97,3 +101,12 @@ def test_reference_views_match_ecvir(ctx, small_display, scene_name):
         kd = {tuple(np.round(m.diffuse, 6)) for m in (o.material for o in scene.objects)}
         got = {tuple(v) for v in np.round(gbuf["diffuse"][drawn].reshape(-1, 3), 6)}
         assert got <= kd
+
+
+@pytest.mark.parametrize("views, view_size", [(8, (256, 192)), (5, (200, 150)), (8, (64, 48))])
+def test_the_shown_share_estimate_matches_the_shown_pass(ctx, small_display, knot, views, view_size):
+    """The cost model's CPU estimate of the shown share (sampled rows and columns of the
+    view map) against the count shown.comp makes on the GPU."""
+    with Renderer(knot, small_display, ctx=ctx, views=views, view_size=view_size) as r:
+        exact = r.method_impl("hrt").shown_samples().count / (views * view_size[0] * view_size[1])
+    assert shown_share(small_display, views, view_size) == pytest.approx(exact, abs=0.02)

@@ -6,8 +6,9 @@ constants the 'auto' panel pass uses (hrtgl/stages/panel_cost.json).
     .venv/bin/python tools/panel_pass_cost.py --check     # print, write nothing
 
 For HRT and DIBR, in one process and in rounds (same load for each path): the
-fused pass (ns per panel subpixel), the shading of every dense pixel into a colour
-array (ns per view pixel) and the colour interleave (ns per panel subpixel), at
+fused pass (ns per panel subpixel), the shading of the dense pixels into a colour
+array (ns per shaded sample: every one for DIBR, for an HRT panel frame the ones the
+panel shows) and the colour interleave (ns per panel subpixel), at
 two rigs (the seed's 100 views of 1024x768 and 24 views of 320x240, the 8K
 panel); medians over rounds, the constants from the seed rig. It also checks that
 both paths give the same panel, and prints what the cost model predicts at each
@@ -41,6 +42,7 @@ def measure(scene, display, rig: dict, rounds: int) -> dict:
     with Renderer(scene, display, refs=4, **rig) as r:
         w, h = r.rig.view_size
         pixels = r.rig.views * w * h
+        shaded = {"hrt": r.method_impl("hrt").shown_samples().count, "dibr": pixels}
         subpixels = 3 * display.size[0] * display.size[1]
         for method in ("hrt", "dibr"):
             times = {"fused": [], "shade": [], "interleave": []}
@@ -62,10 +64,10 @@ def measure(scene, display, rig: dict, rounds: int) -> dict:
             out[method] = {
                 "fused_ms": med["fused"], "shade_ms": med["shade"], "interleave_ms": med["interleave"],
                 "fused_ns_per_subpixel": med["fused"] * 1e6 / subpixels,
-                "shade_ns_per_pixel": med["shade"] * 1e6 / pixels,
+                "shade_ns_per_sample": med["shade"] * 1e6 / shaded[method],
                 "interleave_ns_per_subpixel": med["interleave"] * 1e6 / subpixels,
                 "identical_panels": bool((panels["fused"] == panels["two-pass"]).all()),
-                "view_pixels": pixels, "panel_subpixels": subpixels,
+                "view_pixels": pixels, "shaded_samples": shaded[method], "panel_subpixels": subpixels,
             }
     return out
 
@@ -99,14 +101,15 @@ def main(argv=None) -> int:
         "load_average_1min": round(load, 2), "scene": Path(args.scene).name, "rounds": args.rounds,
         "measured_at": time.strftime("%Y-%m-%d %H:%M"),
         "methods": {m: {k: round(v, 3) for k, v in measured["seed"][m].items()
-                        if k.endswith(("_per_subpixel", "_per_pixel"))} for m in ("hrt", "dibr")},
+                        if k.endswith(("_per_subpixel", "_per_sample"))} for m in ("hrt", "dibr")},
         "rigs": {name: {m: {k: (round(v, 3) if isinstance(v, float) else v) for k, v in res.items()}
                         for m, res in per.items()} for name, per in measured.items()},
     }
     for name, per in measured.items():
         rig = RIGS[name]
         for m, res in per.items():
-            pick = choose_panel_pass("auto", m, rig["views"], rig["view_size"], display.size, cost)
+            pick = choose_panel_pass("auto", m, rig["views"], rig["view_size"], display.size, cost,
+                                     shaded_share=res["shaded_samples"] / res["view_pixels"])
             two = res["shade_ms"] + res["interleave_ms"]
             print(f"{name:5s} {m:4s}: fused {res['fused_ms']:9.1f} ms, two-pass {two:9.1f} ms "
                   f"(shade {res['shade_ms']:.1f} + interleave {res['interleave_ms']:.1f}); "

@@ -90,15 +90,20 @@ class FrameInputs:
     shown_only: bool = True
 
 
-def panel_path(method: type, panel_pass: str, rig, panel_size) -> str:
+def panel_path(method: type, panel_pass: str, rig, display, shown_only: bool = True) -> str:
     """The panel path ('fused' or 'two-pass') the method class ``method`` takes at ``rig``
-    when ``panel_pass`` (fused, two-pass or auto) is asked."""
+    on ``display`` when ``panel_pass`` (fused, two-pass or auto) is asked; ``shown_only``
+    as FrameInputs (whether its two-pass path shades only the samples the panel shows)."""
     if not method.reads_dense_views:
         return "fused"   # colour views (ecvir) or traced subpixels (brt): one path only
     if panel_pass != "auto":
         return panel_pass
     from ..stages.shade import choose_panel_pass
-    return choose_panel_pass("auto", method.name, rig.views, rig.view_size, panel_size)
+    share = 1.0
+    if method.shades_shown_only and shown_only:
+        from ..stages.shown import shown_share
+        share = shown_share(display, rig.views, tuple(rig.view_size))
+    return choose_panel_pass("auto", method.name, rig.views, rig.view_size, display.size, shaded_share=share)
 
 
 class Method:
@@ -110,6 +115,7 @@ class Method:
     uses_refs = False           # its frame depends on the reference views (their count and placement)
     warps = False               # it synthesizes the views from the references (compared against ECVIR)
     reads_dense_views = False   # its panel comes from stage 2's dense views (fused or two-pass)
+    shades_shown_only = False   # ... and its two-pass path shades only the samples the panel shows
 
     def __init__(self, inputs: FrameInputs):
         self.inputs = inputs
@@ -148,7 +154,7 @@ class Method:
         panel pass asked says for this rig. ``shown`` (a stages.shown.ShownSamples): two-pass
         shades only the pixels the panel shows."""
         f = self.inputs
-        if panel_path(type(self), f.panel_pass, f.rig, f.panel_size) == "two-pass":
+        if panel_path(type(self), f.panel_pass, f.rig, f.panel_map.display, f.shown_only) == "two-pass":
             with f.timer.stage(shade_stage):
                 colors = passes.shade_colors(f.scene, f.cams, *inputs, shown=shown)
             self.interleave(framebuffer, colors)

@@ -20,6 +20,7 @@ class HRT(Method):
     uses_refs = True
     warps = True
     reads_dense_views = True
+    shades_shown_only = True     # a panel frame shades only the samples the panel shows (stages/shown.py)
 
     def trace_layers(self) -> int:
         """Attribute layers past the references for traced samples (0 without tracing)."""

@@ -47,18 +47,20 @@ def check_panel_pass(name: str) -> None:
 
 
 def choose_panel_pass(requested: str, method: str, views: int, view_size, panel_size,
-                      cost: dict | None = None) -> str:
+                      cost: dict | None = None, shaded_share: float = 1.0) -> str:
     """'fused' or 'two-pass' for ``requested`` ('auto' compares the two paths' modelled
-    cost: fused = c_fused x panel subpixels; two-pass = c_shade x N x W x H + c_interleave
-    x panel subpixels, with the method's constants from panel_cost.json)."""
+    cost: fused = c_fused x panel subpixels; two-pass = c_shade x the samples it shades +
+    c_interleave x panel subpixels, with the method's constants from panel_cost.json).
+    ``shaded_share``: the share of the N x W x H samples the two-pass path shades (an HRT
+    panel frame shades only the ones the panel shows: stages/shown.py shown_share)."""
     check_panel_pass(requested)
     if requested != "auto":
         return requested
     c = (cost or panel_cost())["methods"][method]
     subpixels = 3 * panel_size[0] * panel_size[1]
-    samples = views * view_size[0] * view_size[1]
+    samples = views * view_size[0] * view_size[1] * shaded_share
     fused = c["fused_ns_per_subpixel"] * subpixels
-    two_pass = c["shade_ns_per_pixel"] * samples + c["interleave_ns_per_subpixel"] * subpixels
+    two_pass = c["shade_ns_per_sample"] * samples + c["interleave_ns_per_subpixel"] * subpixels
     return "two-pass" if two_pass < fused else "fused"
 
 

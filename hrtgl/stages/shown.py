@@ -12,15 +12,48 @@ view (100 views of 512x384 there) it shows all of them, and nothing is saved.
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 
 from .. import gl
+from ..viewmap import phase_to_view
 from .common import SHOWN_IMAGE, SHOWN_LIST_BUFFER, SHOWN_PASSES, barrier, defines, set_uniform
 
 SHOWN_WG = 64
 LIST_HEADER = 4   # uint: pixels listed
+
+
+SHARE_ROWS = 32        # view rows the estimate samples ...
+SHARE_COLUMNS = 256   # ... and view columns, from the left
+
+
+@functools.lru_cache(maxsize=64)
+def shown_share(display, views: int, view_size) -> float:
+    """The share of the N x W x H dense samples the panel shows, estimated on the CPU
+    before any frame (the panel-pass cost model, stages/shade.py choose_panel_pass): the
+    numpy twin of shown.comp's marks (viewmap.Display's view map, and
+    common_interleave.glsl's subpixel_source), counted exactly over SHARE_ROWS view rows
+    spread over the view and its first SHARE_COLUMNS columns (the lens pattern repeats
+    along the row). Within 1 % of the count shown.comp makes at the rigs measured."""
+    w, h = int(view_size[0]), int(view_size[1])
+    pw, ph = display.size
+    columns = min(w, SHARE_COLUMNS)
+    k = np.arange(3 * pw)
+    sx = np.clip(np.floor((k // 3 + (k % 3 + 0.5) / 3.0) * w / pw).astype(np.int64), 0, w - 1)
+    inside = sx < columns
+    window_rows = np.arange(ph)
+    sy = np.clip(np.floor((window_rows + 0.5) * h / ph).astype(np.int64), 0, h - 1)
+    sampled = np.unique(np.linspace(0, h - 1, min(h, SHARE_ROWS)).round().astype(np.int64))
+    rows = np.concatenate([window_rows[sy == y] for y in sampled])
+    col, row = display.phase_tables()
+    phase = np.mod(col[inside][None, :].astype(np.float32) + row[ph - 1 - rows][:, None].astype(np.float32),
+                   np.float32(1.0))   # as Display.view_map (its rows count from the top)
+    vm = phase_to_view(phase.astype(np.float64), views, display.invert)
+    marked = np.zeros((sampled.size, views * columns), bool)
+    marked[np.searchsorted(sampled, sy[rows])[:, None], vm * columns + sx[inside][None, :]] = True
+    return float(marked.sum()) / marked.size
 
 
 class ShownSamples:
