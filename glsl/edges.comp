@@ -69,20 +69,13 @@ layout(std430, binding = SHOWN_LIST_BUFFER) readonly buffer ShownList { uint sho
 uniform int row_invocations;   // invocations per row of the dispatch (its x size times WG_X)
 #endif
 
-void main() {
-#if EDGES_OVER == EDGES_SHOWN
-    uint i = gl_GlobalInvocationID.y * uint(row_invocations) + gl_GlobalInvocationID.x;
-    if (i >= shown_count) return;
-    uint e = shown_entries[i];
-    ivec3 g = ivec3(int(e % uint(VIEW_W)), int((e / uint(VIEW_W)) % uint(VIEW_H)), int(e / uint(VIEW_W * VIEW_H)));
-#else
-    ivec3 g = ivec3(gl_GlobalInvocationID);
-    if (g.x >= VIEW_W) return;
-#endif
+// Does pixel g need tracing? (one call of list_for_trace, below: each call is inlined,
+// and llvmpipe runs every copy in every lane)
+bool needs_trace(ivec3 g) {
     uint key = imageLoad(dense_keys, g).r;
     uint link = imageLoad(dense_links, g).r;
     // holes (filled with a link, or listed already: EMPTY_KEY) are not ours
-    if (link != 0u || key == EMPTY_KEY || key_x(key) == X_MASK) return;
+    if (link != 0u || key == EMPTY_KEY || key_x(key) == X_MASK) return false;
     int ref = key_ref(key);
     ivec3 a = ivec3(min(int(key_x(key)), ref_size.x - 1), g.y, ref);
     bool a_drawn, b_drawn;
@@ -94,7 +87,7 @@ void main() {
     float delta = (float(g.x) + 0.5 - shift) - (float(a.x - ref_guard) + 0.5);
     // a centre on its sample's centre (a view at a reference) shows what that reference
     // rasterized there: exact, nothing to trace
-    if (abs(delta) <= SAME_CENTRE) return;
+    if (abs(delta) <= SAME_CENTRE) return false;
     bool bg = key_depth(key) == DEPTH_MAX;
     uint left = g.x > 0 ? imageLoad(dense_keys, g - ivec3(1, 0, 0)).r : key;
     uint right = g.x + 1 < VIEW_W ? imageLoad(dense_keys, g + ivec3(1, 0, 0)).r : key;
@@ -102,8 +95,7 @@ void main() {
     bool left_bg = key_depth(left) == DEPTH_MAX && left != EMPTY_KEY;
     bool right_bg = key_depth(right) == DEPTH_MAX && right != EMPTY_KEY;
     if (bg != left_bg || bg != right_bg) {
-        list_for_trace(g.x, g.y, g.z);
-        return;
+        return true;
     }
     // a sample at the rim of a listed hole: what the hole holds, no reference saw, and it
     // may be in front (a thin pole that only the target sees, with the wall showing through
@@ -111,26 +103,23 @@ void main() {
     // rim of the nearest one's disocclusion, saw this surface from farther off, where its
     // silhouette runs elsewhere: whether this pixel's centre still meets it, the trace tells
     if (left == EMPTY_KEY || right == EMPTY_KEY) {
-        list_for_trace(g.x, g.y, g.z);
-        return;
+        return true;
     }
     // a depth step in the target row: the silhouette between the two pixels lies where the
     // references saw it, moved by the warp, whose sub-pixel error at an edge (and, between
     // two references, their different silhouettes) can put either pixel on the wrong side
     if (step_to(key, left) || step_to(key, right)) {
-        list_for_trace(g.x, g.y, g.z);
-        return;
+        return true;
     }
     uint lf = front_within(g, -1, key);
     if (lf != EMPTY_KEY) {
         uint rf = front_within(g, 1, key);
         if (rf != EMPTY_KEY && abs(int(key_depth(lf)) - int(key_depth(rf))) <= CRACK_SURFACE_BINS) {
-            list_for_trace(g.x, g.y, g.z);
-            return;
+            return true;
         }
     }
     int xb = a.x + (delta >= 0.0 ? 1 : -1);
-    if (xb < 0 || xb >= ref_size.x) return;
+    if (xb < 0 || xb >= ref_size.x) return false;
     uvec4 sb = texelFetch(ref_attributes, ivec3(xb, g.y, ref), 0);
     float zb = sample_z(sb, b_drawn);
     bool edge = a_drawn != b_drawn || (a_drawn && abs(za - zb) > RESAMPLE_SAME_SURFACE * za);
@@ -138,5 +127,18 @@ void main() {
         edge = attribute_material(sa) != attribute_material(sb)
             || dot(attribute_normal(sa), attribute_normal(sb)) < CREASE_COS;
     }
-    if (edge) list_for_trace(g.x, g.y, g.z);
+    return edge;
+}
+
+void main() {
+#if EDGES_OVER == EDGES_SHOWN
+    uint i = gl_GlobalInvocationID.y * uint(row_invocations) + gl_GlobalInvocationID.x;
+    if (i >= shown_count) return;
+    uint e = shown_entries[i];
+    ivec3 g = ivec3(int(e % uint(VIEW_W)), int((e / uint(VIEW_W)) % uint(VIEW_H)), int(e / uint(VIEW_W * VIEW_H)));
+#else
+    ivec3 g = ivec3(gl_GlobalInvocationID);
+    if (g.x >= VIEW_W) return;
+#endif
+    if (needs_trace(g)) list_for_trace(g.x, g.y, g.z);
 }
