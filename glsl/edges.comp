@@ -1,5 +1,6 @@
 #version 430
-// Stage 2b', --resolve trace: silhouettes. A reached dense pixel shows reference sample A
+// Stage 2b', --resolve trace: the pixels to trace. Every hole the hole fill left (EMPTY_KEY:
+// no reference sample stands for it), and silhouettes. A reached dense pixel shows reference sample A
 // mixed with A's neighbour B in the reference row on the side of the pixel's centre
 // (common_dense.glsl). Where A and B are not one surface (a depth step, or one of them
 // is background) the pixel's centre lies between two surfaces in the reference's
@@ -74,8 +75,10 @@ uniform int row_invocations;   // invocations per row of the dispatch (its x siz
 bool needs_trace(ivec3 g) {
     uint key = imageLoad(dense_keys, g).r;
     uint link = imageLoad(dense_links, g).r;
-    // holes (filled with a link, or listed already: EMPTY_KEY) are not ours
-    if (link != 0u || key == EMPTY_KEY || key_x(key) == X_MASK) return false;
+    // a hole (holefill.comp leaves it EMPTY_KEY): no reference sample stands for it
+    if (key == EMPTY_KEY) return true;
+    // unproven background in a row with nothing else (X_MASK) is what the row shows
+    if (link != 0u || key_x(key) == X_MASK) return false;
     int ref = key_ref(key);
     ivec3 a = ivec3(min(int(key_x(key)), ref_size.x - 1), g.y, ref);
     bool a_drawn, b_drawn;

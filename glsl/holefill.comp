@@ -19,9 +19,14 @@
 // and nothing as near within 2 pixels (an occluder outside its frame; not a silhouette
 // that the references place a little apart, nor a surface seen at a grazing angle). A
 // reached pixel's link is 0 already unless another reference's sample was there.
-// With RESOLVE_TRACE three more kinds of pixel are listed for tracing, not trusted: one
+// With RESOLVE_TRACE nothing is filled: every hole is left EMPTY_KEY (an unproven
+// background sample too), and edges.comp lists it for tracing (one invocation per pixel;
+// a fill along the row here would cost every pixel its loop: llvmpipe runs a loop's body
+// in every lane at least once). Three more kinds of pixel become holes, not trusted: one
 // where the bracketing pair disagree on what is in front, one that only a reference
 // farther than the pair reaches, and a sample behind a stretched surface (close_stretch).
+// Past the trace list's capacity, HOLEFILL_PASS == HOLEFILL_OVERFLOW (after the trace)
+// gives each hole still empty the sample of its nearer neighbour in the row.
 layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 
 #include "common_keys.glsl"
@@ -55,11 +60,6 @@ bool is_crack(uint key, uint b2, uint b1, uint a1, uint a2) {
         && int(key_x(right)) - int(key_x(left)) < dl + dr;
 }
 
-#if RESOLVE_MODE == RESOLVE_TRACE
-// list_for_trace: the pixels this pass would fill go to resolve.comp (which writes them)
-#include "common_trace_list.glsl"
-#endif
-
 uint make_link(int offset, float t) {
     return (uint(offset) << 16) | uint(clamp(round(t * 65535.0), 1.0, 65534.0));
 }
@@ -79,16 +79,12 @@ bool one_stretch(uint a, uint b) {
         && abs(int(key_depth(a)) - int(key_depth(b))) <= CRACK_SURFACE_BINS;
 }
 
-uint load_key(int x, int y, int v, inout bool unproven) {
+// The key at (x, y, v), an unproven background sample as EMPTY_KEY (``was_unproven``).
+uint load_key(int x, int y, int v, out bool was_unproven) {
     uint key = imageLoad(dense_keys, ivec3(x, y, v)).r;
-    if (key == UNPROVEN_KEY) {
-        unproven = true;
-        return EMPTY_KEY;
-    }
-    return key;
+    was_unproven = key == UNPROVEN_KEY;
+    return was_unproven ? EMPTY_KEY : key;
 }
-
-uint listed_in_row = 0u;   // pixels of this invocation's row listed for tracing (not unfilled)
 
 void fill_run(int y, int v, int start, int end, int left, int right) {
     // pixels start .. end-1 are holes; left / right: the reached pixels around them, or -1
@@ -103,12 +99,6 @@ void fill_run(int y, int v, int start, int end, int left, int right) {
     uint farther = key_depth(kl) >= key_depth(kr) ? kl : kr;
 #endif
     for (int x = start; x < end; ++x) {
-#if RESOLVE_MODE == RESOLVE_TRACE
-        if (list_for_trace(x, y, v)) {
-            listed_in_row += 1u;
-            continue;
-        }
-#endif
         uint key;
         uint link = 0u;
         int dl = x - left;
@@ -137,18 +127,39 @@ void close_stretch(int y, int v, int x1, int x2, uint k1, uint k2) {
     for (int x = x1 + 1; x < x2; ++x) {
         if (!behind(imageLoad(dense_keys, ivec3(x, y, v)).r, far_end)) continue;
 #if RESOLVE_MODE == RESOLVE_TRACE
-        if (list_for_trace(x, y, v)) {
-            listed_in_row += 1u;
-            imageStore(dense_keys, ivec3(x, y, v), uvec4(EMPTY_KEY));
-            imageStore(dense_links, ivec3(x, y, v), uvec4(0u));
-            continue;
-        }
+        imageStore(dense_keys, ivec3(x, y, v), uvec4(EMPTY_KEY));   // a hole, for edges.comp to list
+        imageStore(dense_links, ivec3(x, y, v), uvec4(0u));
+        continue;
 #endif
         imageStore(dense_keys, ivec3(x, y, v), uvec4(k1));
         imageStore(dense_links, ivec3(x, y, v), uvec4(make_link(x2 - x, float(x - x1) / float(x2 - x1))));
     }
 }
 
+#if HOLEFILL_PASS == HOLEFILL_OVERFLOW
+// Past the trace list's capacity (RESOLVE_TRACE, after resolve.comp): a hole the trace
+// never reached takes the key and link of the nearer pixel with a sample in its row
+// (the left one at equal distance), as the row held them before this pass.
+void main() {
+    int row = int(gl_GlobalInvocationID.x);
+    if (row >= VIEW_H * N_VIEWS) return;
+    int y = row % VIEW_H;
+    int v = row / VIEW_H;
+    int last = -1;   // the last pixel with a sample before this pass (filled ones are not)
+    for (int x = 0; x < VIEW_W; ++x) {
+        if (imageLoad(dense_keys, ivec3(x, y, v)).r != EMPTY_KEY) {
+            last = x;
+            continue;
+        }
+        int next = x + 1;   // pixels ahead are as the row held them
+        while (next < VIEW_W && imageLoad(dense_keys, ivec3(next, y, v)).r == EMPTY_KEY) ++next;
+        int from = last < 0 ? next : (next >= VIEW_W || x - last <= next - x ? last : next);
+        if (from >= VIEW_W) break;   // nothing in the row has a sample
+        imageStore(dense_keys, ivec3(x, y, v), imageLoad(dense_keys, ivec3(from, y, v)));
+        imageStore(dense_links, ivec3(x, y, v), imageLoad(dense_links, ivec3(from, y, v)));
+    }
+}
+#else
 void main() {
     int row = int(gl_GlobalInvocationID.x);
     if (row >= VIEW_H * N_VIEWS) return;
@@ -161,11 +172,13 @@ void main() {
     // the nearest reference's keys at x - 2 .. x + 2, as reproject.comp and
     // freespace.comp left them (an unproven background sample counts as empty)
     uint before2 = EMPTY_KEY, before1 = EMPTY_KEY;
-    bool unproven = false;
-    uint here = load_key(0, y, v, unproven);
-    uint after1 = VIEW_W > 1 ? load_key(1, y, v, unproven) : EMPTY_KEY;
+    bool unproven = false;   // the row holds an unproven background sample
+    bool here_unproven, after1_unproven = false, after2_unproven = false;
+    uint here = load_key(0, y, v, here_unproven);
+    uint after1 = VIEW_W > 1 ? load_key(1, y, v, after1_unproven) : EMPTY_KEY;
     for (int x = 0; x < VIEW_W; ++x) {
-        uint after2 = x + 2 < VIEW_W ? load_key(x + 2, y, v, unproven) : EMPTY_KEY;
+        uint after2 = x + 2 < VIEW_W ? load_key(x + 2, y, v, after2_unproven) : EMPTY_KEY;
+        unproven = unproven || here_unproven;
         // read before this pixel's link is written: runs are written only behind x
         uint raw = imageLoad(dense_links, ivec3(x, y, v)).r;
         uint ranked = ~raw;
@@ -181,7 +194,7 @@ void main() {
 #if RESOLVE_MODE == RESOLVE_TRACE
             // the nearer one saw background here, but could not prove the ray free: the other's
             // surface may be a silhouette of its own a little apart (rounding), or real; traced
-            if (key != EMPTY_KEY && imageLoad(dense_keys, ivec3(x, y, v)).r == UNPROVEN_KEY) key = EMPTY_KEY;
+            if (here_unproven) key = EMPTY_KEY;
 #endif
         } else if (is_crack(here, before2, before1, after1, after2)) {
             key = EMPTY_KEY;
@@ -204,13 +217,22 @@ void main() {
         // object between two others): traced instead
         if (key != here && key != EMPTY_KEY && ranked_rank(ranked) >= 2u) key = EMPTY_KEY;
 #endif
+#if RESOLVE_MODE == RESOLVE_TRACE
+        // a hole is EMPTY_KEY in the image, an unproven sample's too (edges.comp lists them)
+        if (key != here || here_unproven) imageStore(dense_keys, ivec3(x, y, v), uvec4(key));
+#else
         if (key != here) imageStore(dense_keys, ivec3(x, y, v), uvec4(key));
+#endif
         before2 = before1;
         before1 = here;
         here = after1;
         after1 = after2;
+        here_unproven = after1_unproven;
+        after1_unproven = after2_unproven;
         if (key != EMPTY_KEY) {
+#if RESOLVE_MODE != RESOLVE_TRACE
             if (x - left > 1) fill_run(y, v, left + 1, x, left, x);
+#endif
             if (raw != 0u) imageStore(dense_links, ivec3(x, y, v), uvec4(0u));
             left = x;
             if (anchor_x >= 0 && x - anchor_x > 1 && one_stretch(anchor, key)) close_stretch(y, v, anchor_x, x, anchor, key);
@@ -231,7 +253,10 @@ void main() {
         }
         left = VIEW_W - 1;
     }
+#if RESOLVE_MODE != RESOLVE_TRACE
     if (left < VIEW_W - 1) fill_run(y, v, left + 1, VIEW_W, left, -1);
+    if (left < 0) atomicAdd(unfilled, uint(VIEW_W));
+#endif
     if (holes_here > 0u) atomicAdd(holes, holes_here);
-    if (left < 0 && listed_in_row < uint(VIEW_W)) atomicAdd(unfilled, uint(VIEW_W) - listed_in_row);
 }
+#endif

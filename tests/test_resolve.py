@@ -200,6 +200,32 @@ def test_list_dispatches_split_into_rows_give_the_same_frame(ctx, small_display,
         assert r.dense_stats()["traced"] == traced
 
 
+def test_past_the_trace_capacity_holes_take_a_neighbours_sample(ctx, small_display, monkeypatch):
+    """A trace list one attribute layer long (98 K pixels), on the deep scene at 16 views,
+    which lists about a fifth of its 786 K pixels: the pixels past it are not traced, and
+    the holes among them take the sample of their nearer neighbour in the row
+    (holefill.comp HOLEFILL_OVERFLOW), so no dense pixel is left empty, and the views lie
+    between the row fill's and the full trace's (measured: 37.5, about 50, 65.6 dB; which
+    pixels the list keeps depends on the order of the listing's atomics)."""
+    import hrtgl.methods.hrt as hrt
+    scene = load_scene(SCENES / "deep.toml")
+    rig = dict(RIG, views=16)
+    with Renderer(scene, small_display, ctx=ctx, **rig) as r:
+        truth = r.views(0, method="ecvir")
+        full = psnr_per_view(r.views(0), truth).mean()
+        r.set_resolve("fill")
+        fill = psnr_per_view(r.views(0), truth).mean()
+    monkeypatch.setattr(hrt, "trace_layers", lambda *args, **kw: 1)
+    with Renderer(scene, small_display, ctx=ctx, **rig) as r:
+        short = psnr_per_view(r.views(0), truth).mean()
+        stats = r.dense_stats()
+        dense = r.method_impl("hrt").dense()
+        keys, capacity = dense.read_keys(), dense.trace_list.capacity
+    assert stats["untraced"] > 0 and stats["traced"] == capacity
+    assert not (keys == 0xFFFFFFFF).any()
+    assert fill + 5.0 < short < full - 5.0, (fill, short, full)
+
+
 def test_the_shown_mask_is_the_panel_map_read_backwards(ctx, small_display, knot):
     """Every subpixel's (view, source pixel) by the numpy view map is marked, and nothing else."""
     views, (w, h) = 8, (200, 150)

@@ -99,6 +99,7 @@ class HRT(Method):
                 resolver.list_edges(gbuf, dense, f.cams)
             with f.timer.stage("trace"):
                 resolver.run(gbuf, dense, f.cams, frame)
+                dense.fill_overflow()
 
     def dense_stats(self) -> dict[str, int]:
         """Pixels of the last frame no reference reached ('holes'), none could fill

@@ -51,6 +51,7 @@ HIT_TEXTURE_LIMIT = 16  # (GL guarantees 16 texture units to a compute shader; l
 REPROJECT_WG = (64, 1)
 MAX_GROUPS = 65535     # GL_MAX_COMPUTE_WORK_GROUP_COUNT, the least a GL 4.3 implementation allows
 SHOWN_PASSES = {"mark": 0, "list": 1}   # shown.comp's SHOWN_PASS values (stages/shown.py)
+HOLEFILL_PASSES = {"rows": 0, "overflow": 1}   # holefill.comp's HOLEFILL_PASS values
 RESOLVE_STEPS = {"size": 0, "rays": 1}   # resolve.comp's RESOLVE_STEP values: size the dispatch, trace
 EDGES_OVERS = {"all": 0, "shown": 1}     # edges.comp's EDGES_OVER values: every dense pixel, the shown list
 HOLEFILL_WG = 64
@@ -84,6 +85,8 @@ def defines(**extra) -> dict:
         "ATTRIBUTE_IMAGE": ATTRIBUTE_IMAGE, "RESOLVE_FILL": RESOLVE_MODES["fill"], "RESOLVE_TRACE": RESOLVE_MODES["trace"], "KEY_IMAGE": KEY_IMAGE, "LINK_IMAGE": LINK_IMAGE,
         "UNIT_SHOWN": UNIT_SHOWN, "SHOWN_LIST_BUFFER": SHOWN_LIST_BUFFER, "COLOR_IMAGE": COLOR_IMAGE,
         "SHOWN_IMAGE": SHOWN_IMAGE, "SHOWN_MARK": SHOWN_PASSES["mark"], "SHOWN_LIST": SHOWN_PASSES["list"],
+        "HOLEFILL_ROWS": HOLEFILL_PASSES["rows"], "HOLEFILL_OVERFLOW": HOLEFILL_PASSES["overflow"],
+        "HOLEFILL_PASS": HOLEFILL_PASSES["rows"],
         "RESOLVE_SIZE": RESOLVE_STEPS["size"], "RESOLVE_RAYS": RESOLVE_STEPS["rays"], "MAX_GROUPS": MAX_GROUPS,
         "EDGES_ALL": EDGES_OVERS["all"], "EDGES_SHOWN": EDGES_OVERS["shown"], "EDGES_OVER": EDGES_OVERS["all"],
         "PHASE_EPS": float(PHASE_EPS), "FREE_INF": FREE_INF,

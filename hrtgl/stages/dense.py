@@ -19,7 +19,7 @@ import numpy as np
 from .. import gl
 from ..cameras import warp_spans
 from ..errors import HrtglError
-from .common import (RESOLVE_MODES, BOUNDS_BLOCK, BOUNDS_BUFFER, CRACK_SURFACE, FILL_MODES, HOLEFILL_WG, MAX_GROUPS, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, REF_OF_RANK_BUFFER, REPROJECT_WG,
+from .common import (RESOLVE_MODES, BOUNDS_BLOCK, BOUNDS_BUFFER, CRACK_SURFACE, FILL_MODES, HOLEFILL_PASSES, HOLEFILL_WG, MAX_GROUPS, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, REF_OF_RANK_BUFFER, REPROJECT_WG,
                      STATS_BUFFER, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_DEPTH, barrier, defines,
                      set_camera, set_uniform)
 
@@ -95,8 +95,8 @@ class DenseViews:
         also the farther ones, for the pixels the pair leaves without a sample; default all
         of them. ``free_space``: run the free-space test of background samples
         (depthbounds.comp, freespace.comp) before the hole fill. ``trace_list``: a
-        stages.resolve.TraceList: the hole fill lists the pixels it would fill there, for
-        --resolve trace (up to its capacity; the rest it fills)."""
+        stages.resolve.TraceList, for --resolve trace: the hole fill leaves the holes
+        empty for edges.comp to list there (past its capacity, fill_overflow fills them)."""
         self.ctx = ctx
         self.programs = programs
         rig = cams.rig
@@ -131,6 +131,10 @@ class DenseViews:
         trace = (dict(RESOLVE_MODE=RESOLVE_MODES["trace"], **trace_list.defines()) if trace_list is not None
                  else dict(RESOLVE_MODE=RESOLVE_MODES["fill"]))
         self.holefill = programs.compute("holefill.comp", defines(**dict(extra, WG_X=HOLEFILL_WG, **trace)))
+        # past the trace list's capacity: the holes the trace did not reach (fill_overflow)
+        self.overflow = (programs.compute("holefill.comp", defines(**dict(extra, WG_X=HOLEFILL_WG, **trace,
+                                                                          HOLEFILL_PASS=HOLEFILL_PASSES["overflow"])))
+                         if trace_list is not None else None)
         self.free_space = free_space
         self.depthbounds = self.freespace = self.bounds_buffer = None
         if free_space or self.far:     # the free-space test and farwarp.comp read the depth bounds
@@ -210,10 +214,21 @@ class DenseViews:
             self.links.bind_to_image(LINK_IMAGE, read=True, write=True)
             self.stats_buffer.bind_to_storage_buffer(STATS_BUFFER)
             self.ref_of_rank_buffer.bind_to_storage_buffer(REF_OF_RANK_BUFFER)
-            if self.trace_list is not None:
-                self.trace_list.bind(self.holefill)
             self.holefill.run(math.ceil(h * self.views / HOLEFILL_WG), 1, 1)
             barrier(self.ctx, "texture", "buffer")
+
+    def fill_overflow(self) -> bool:
+        """--resolve trace, after the trace: where more pixels were listed than the trace
+        list holds, the holes left empty take their nearer neighbour's sample along the row
+        (holefill.comp HOLEFILL_OVERFLOW); whether there were any."""
+        if self.trace_list is None or self.trace_list.listed() <= self.trace_list.capacity:
+            return False
+        h = self.size[1]
+        self.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
+        self.links.bind_to_image(LINK_IMAGE, read=True, write=True)
+        self.overflow.run(math.ceil(h * self.views / HOLEFILL_WG), 1, 1)
+        barrier(self.ctx, "image", "texture")
+        return True
 
     def _depth_bounds(self, depth_glo: int, cams) -> None:
         """depthbounds.comp: per reference row, the nearest and farthest surface and block minima."""
@@ -247,7 +262,8 @@ class DenseViews:
     def release(self):
         if self.keys is not None:
             self.programs.put(self.reproject)
-            for prog in (self.reproject_other, self.emptyrows, self.farwarp, self.depthbounds, self.freespace):
+            for prog in (self.reproject_other, self.emptyrows, self.farwarp, self.depthbounds, self.freespace,
+                         self.overflow):
                 if prog is not None:
                     self.programs.put(prog)
             self.programs.put(self.holefill)

@@ -1,21 +1,21 @@
 """Stage 2c, ``--resolve trace``: exact samples for the dense pixels no reference saw.
 
-The hole fill (glsl/holefill.comp, built with RESOLVE_MODE = RESOLVE_TRACE) lists the
-pixels it would otherwise fill along the row (holes, cracks, unproven background) in
-a storage buffer, with an atomic counter that also counts the workgroups of this
-pass; glsl/resolve.comp then traces each listed pixel's own camera ray against the
-scene's BVHs (stages/trace.py SceneBVH, shared with BRT) in an indirect dispatch, so
-the cost follows their number, and writes a G-buffer sample into the extra layer of
-the reference attribute array that the pixel's link points to. Shading reads it like
-any reference sample (glsl/common_dense.glsl, common_trace.glsl).
-
-Before it, glsl/edges.comp lists the reached pixels that lie on a silhouette in their
-reference's sampling (their two resampled samples are not one surface), where a
-forward warp can be a pixel off.
+The hole fill (glsl/holefill.comp, built with RESOLVE_MODE = RESOLVE_TRACE) fills
+nothing: it leaves every pixel no reference sample can stand for (holes, cracks,
+unproven background) empty. glsl/edges.comp, one invocation per pixel, lists those
+and the reached pixels that lie on a silhouette in their reference's sampling (their
+two resampled samples are not one surface), where a forward warp can be a pixel off,
+in a storage buffer with an atomic counter; glsl/resolve.comp sizes its own dispatch
+from the count, then traces each listed pixel's own camera ray against the scene's
+BVHs (stages/trace.py SceneBVH, shared with BRT) in an indirect dispatch, so the cost
+follows their number, and writes a G-buffer sample into the extra layer of the
+reference attribute array that the pixel's link points to. Shading reads it like any
+reference sample (glsl/common_dense.glsl, common_trace.glsl).
 
 At most ``capacity`` pixels a frame are traced (trace_layers() attribute layers, each
-the size of a reference); past it holes fall back to the row fill and edges keep their
-warped sample, and stats() says how many.
+the size of a reference); past it, holes take their nearer neighbour's sample in the
+row (DenseViews.fill_overflow) and edges keep their warped sample, and stats() says
+how many.
 """
 from __future__ import annotations
 
