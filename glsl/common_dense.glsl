@@ -4,7 +4,7 @@
 //
 // A pixel shows the mix of two reference samples A and B, A * (1 - t) + B * t:
 // - a filled hole (link != 0): A from its key, B from the partner pixel its link names,
-//   weighted as seed Eq. 5;
+//   weighted as seed Eq. 5 (HOLE_LINKS 0: there are none, --resolve trace);
 // - a reached pixel: A is the reference sample whose warped centre fell in this pixel,
 //   B its neighbour in the reference row on the side of this pixel's centre, weighted
 //   by the sub-pixel distance, when both lie on one surface (1-D resampling along the
@@ -60,10 +60,19 @@ DenseKeys dense_keys_at(int view, ivec2 px) {
     k.bg = key_depth(key) == DEPTH_MAX;
     k.traced = key_traced(key);
     k.a = k.traced ? traced_sample_at(link, ref_size) : ivec3(min(int(key_x(key)), ref_size.x - 1), px.y, key_ref(key));
+#if HOLE_LINKS
     k.hole = link != 0u && !k.traced;
     uint key_b = texelFetch(dense_keys, ivec3(px.x + (k.hole ? int(link) >> 16 : 0), px.y, view), 0).r;
     k.b_hole = ivec3(int(key_x(key_b)), px.y, key_ref(key_b));
     k.t_hole = float(link & 0xFFFFu) / 65535.0;
+#else
+    // no hole was filled along the row (HRT --resolve trace): a link is 0 or a traced
+    // sample's slot, and the partner's key is never read (llvmpipe would fetch it for
+    // every pixel, whatever the branch)
+    k.hole = false;
+    k.b_hole = k.a;
+    k.t_hole = 0.0;
+#endif
     return k;
 }
 

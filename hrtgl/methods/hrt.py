@@ -78,8 +78,9 @@ class HRT(Method):
     def shading(self) -> DeferredShading:
         f = self.inputs
         rig = f.rig
-        return f.stages.get("shading", (rig.refs, f.layout),
-                            lambda: DeferredShading(f.ctx, f.programs, f.layout, rig.refs, f.scene_defs))
+        hole_links = f.resolve != "trace"   # the trace mode fills no hole along the row
+        return f.stages.get("shading", (rig.refs, f.layout, hole_links),
+                            lambda: DeferredShading(f.ctx, f.programs, f.layout, rig.refs, f.scene_defs, hole_links))
 
     def prepare(self, frame, panel_only=False):
         f = self.inputs

@@ -173,8 +173,10 @@ class DeferredShading(DenseViewPasses):
     Inputs: ``view_buffer`` (per-view eyes), ``gbuffers``, ``dense``, ``materials`` (the
     scene's material table buffer, SceneGeometry.material_buffer)."""
 
-    def __init__(self, ctx, programs, layout, refs: int, scene_defs: dict):
-        super().__init__(ctx, programs, dict(N_REFS=refs, **scene_defs, **layout.defines()),
+    def __init__(self, ctx, programs, layout, refs: int, scene_defs: dict, hole_links: bool = True):
+        """``hole_links``: the dense views may hold holes filled along the row (--resolve
+        fill); without them (trace) the shading never reads a partner's key."""
+        super().__init__(ctx, programs, dict(N_REFS=refs, HOLE_LINKS=int(hole_links), **scene_defs, **layout.defines()),
                          "shade_interleave.frag", "shade_views.frag", "shade_list.comp")
 
     def _prepare(self, prog, scene, cams, view_buffer, gbuffers, dense, materials):
