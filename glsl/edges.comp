@@ -47,9 +47,11 @@ float sample_z(uvec4 s, out bool drawn) {
 }
 
 // The nearest sample within SANDWICH_REACH pixels on side step (+-1) that is in front of
-// key, EMPTY_KEY where none is (listed holes are passed over).
-uint front_within(ivec3 g, int step, uint key) {
-    for (int d = 1; d <= SANDWICH_REACH; ++d) {
+// key, EMPTY_KEY where none is (listed holes are passed over); ``next``: the neighbour
+// on that side, loaded already (the pixel itself at the row's end).
+uint front_within(ivec3 g, int step, uint key, uint next) {
+    if (in_front(next, key)) return next;
+    for (int d = 2; d <= SANDWICH_REACH; ++d) {
         int x = g.x + step * d;
         if (x < 0 || x >= VIEW_W) break;
         uint k = imageLoad(dense_keys, ivec3(x, g.y, g.z)).r;
@@ -114,9 +116,9 @@ bool needs_trace(ivec3 g) {
     if (step_to(key, left) || step_to(key, right)) {
         return true;
     }
-    uint lf = front_within(g, -1, key);
+    uint lf = front_within(g, -1, key, left);
     if (lf != EMPTY_KEY) {
-        uint rf = front_within(g, 1, key);
+        uint rf = front_within(g, 1, key, right);
         if (rf != EMPTY_KEY && abs(int(key_depth(lf)) - int(key_depth(rf))) <= CRACK_SURFACE_BINS) {
             return true;
         }
