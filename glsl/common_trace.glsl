@@ -1,4 +1,4 @@
-// Traced dense pixels (--resolve trace: holefill.comp and edges.comp list them,
+// Traced dense pixels (--resolve trace: edges.comp lists them,
 // resolve.comp traces them). Needs common_keys.glsl. A traced pixel's key has the source
 // column X_MASK (no real reference column has it) and the hit's depth bin; its link holds
 // its list slot, which also says where its G-buffer sample lies in the attribute array's

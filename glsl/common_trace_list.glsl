@@ -1,4 +1,4 @@
-// Listing dense pixels for resolve.comp to trace (holefill.comp, edges.comp). Listing
+// Listing dense pixels for resolve.comp to trace (edges.comp). Listing
 // writes nothing into the dense views (so edges.comp reads its neighbours' keys as the
 // hole fill left them, whatever the order of invocations); resolve.comp writes each
 // listed pixel's key and link.

@@ -79,7 +79,8 @@ bool needs_trace(ivec3 g) {
     uint link = imageLoad(dense_links, g).r;
     // a hole (holefill.comp leaves it EMPTY_KEY): no reference sample stands for it
     if (key == EMPTY_KEY) return true;
-    // unproven background in a row with nothing else (X_MASK) is what the row shows
+    // unproven background in a row with nothing else (X_MASK) is what the row shows (and a
+    // sample with a link, which this hole fill writes none of, would be a filled hole)
     if (link != 0u || key_x(key) == X_MASK) return false;
     int ref = key_ref(key);
     ivec3 a = ivec3(min(int(key_x(key)), ref_size.x - 1), g.y, ref);

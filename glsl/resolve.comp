@@ -1,10 +1,11 @@
 #version 430
 // Stage 2c, --resolve trace: the dense pixels that no reference sample can stand for
-// (holes, cracks and, with the free-space test, unproven background: holefill.comp lists
-// them instead of filling them along the row) get a real G-buffer sample: the target
+// (holes, cracks and, with the free-space test, unproven background: holefill.comp leaves
+// them empty instead of filling them along the row) and the silhouettes (edges.comp lists
+// both) get a real G-buffer sample: the target
 // view's own ray through the pixel centre, traced against the scene's BVHs
 // (common_bvh.glsl), as a rasterizer of that view would see it. One invocation per listed
-// pixel, dispatched indirectly with holefill's count, so the cost follows their number:
+// pixel, dispatched indirectly with the listing's count, so the cost follows their number:
 // RESOLVE_STEP == RESOLVE_SIZE, one invocation, writes that dispatch's size from the
 // count (rows of at most MAX_GROUPS workgroups: GL's least limit of a dispatch's x size),
 // RESOLVE_STEP == RESOLVE_RAYS traces.

@@ -71,7 +71,7 @@ class TraceList:
         self.buffer.write(np.array([0, 1, 1, 0], np.uint32).tobytes(), offset=0)
 
     def bind(self, prog) -> None:
-        """For ``prog`` (one that lists pixels: holefill.comp, edges.comp)."""
+        """For ``prog`` (one that lists pixels: edges.comp; resolve.comp reads the list)."""
         self.buffer.bind_to_storage_buffer(TRACE_LIST_BUFFER)
         set_uniform(prog, "shown_only", self.shown is not None)
         if self.shown is not None:
