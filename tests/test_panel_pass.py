@@ -110,3 +110,21 @@ def test_the_shown_share_estimate_matches_the_shown_pass(ctx, small_display, kno
     with Renderer(knot, small_display, ctx=ctx, views=views, view_size=view_size) as r:
         exact = r.method_impl("hrt").shown_samples().count / (views * view_size[0] * view_size[1])
     assert shown_share(small_display, views, view_size) == pytest.approx(exact, abs=0.02)
+
+
+def test_the_shown_share_of_tiny_views_on_a_large_panel_stays_small():
+    """24 views of 64x48 on the 8K panel (each view pixel covers about 90 panel rows):
+    the estimate samples a bounded number of subpixels a row, so it stays within a few MB
+    (it took 1.9 GB before the bound), and every sample is shown."""
+    import tracemalloc
+    from hrtgl.display import load_display
+    display = load_display("seed-8k")
+    shown_share.cache_clear()
+    tracemalloc.start()
+    try:
+        share = shown_share(display, 24, (64, 48))
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert share == 1.0
+    assert peak < 64 * 2**20, peak

@@ -25,8 +25,9 @@ SHOWN_WG = 64
 LIST_HEADER = 4   # uint: pixels listed
 
 
-SHARE_ROWS = 32        # view rows the estimate samples ...
-SHARE_COLUMNS = 256   # ... and view columns, from the left
+SHARE_ROWS = 32          # view rows the estimate samples ...
+SHARE_COLUMNS = 256      # ... and at most this many view columns of each, from the left ...
+SHARE_ELEMENTS = 1 << 18  # ... fewer where their subpixels would pass this many (small views)
 
 
 @functools.lru_cache(maxsize=64)
@@ -35,25 +36,37 @@ def shown_share(display, views: int, view_size) -> float:
     before any frame (the panel-pass cost model, stages/shade.py choose_panel_pass): the
     numpy twin of shown.comp's marks (viewmap.Display's view map, and
     common_interleave.glsl's subpixel_source), counted exactly over SHARE_ROWS view rows
-    spread over the view and its first SHARE_COLUMNS columns (the lens pattern repeats
-    along the row). Within 1 % of the count shown.comp makes at the rigs measured."""
+    spread over the view and the first columns of each (the lens pattern repeats along
+    the row), at most about SHARE_ELEMENTS subpixels a row (under 0.3 s, a few MB).
+    Within 1 % of the count shown.comp makes at the rigs measured."""
     w, h = int(view_size[0]), int(view_size[1])
     pw, ph = display.size
-    columns = min(w, SHARE_COLUMNS)
     k = np.arange(3 * pw)
     sx = np.clip(np.floor((k // 3 + (k % 3 + 0.5) / 3.0) * w / pw).astype(np.int64), 0, w - 1)
-    inside = sx < columns
     window_rows = np.arange(ph)
     sy = np.clip(np.floor((window_rows + 0.5) * h / ph).astype(np.int64), 0, h - 1)
-    sampled = np.unique(np.linspace(0, h - 1, min(h, SHARE_ROWS)).round().astype(np.int64))
-    rows = np.concatenate([window_rows[sy == y] for y in sampled])
     col, row = display.phase_tables()
-    phase = np.mod(col[inside][None, :].astype(np.float32) + row[ph - 1 - rows][:, None].astype(np.float32),
-                   np.float32(1.0))   # as Display.view_map (its rows count from the top)
-    vm = phase_to_view(phase.astype(np.float64), views, display.invert)
-    marked = np.zeros((sampled.size, views * columns), bool)
-    marked[np.searchsorted(sampled, sy[rows])[:, None], vm * columns + sx[inside][None, :]] = True
-    return float(marked.sum()) / marked.size
+    shown = total = 0
+    for y in np.unique(np.linspace(0, h - 1, min(h, SHARE_ROWS)).round().astype(np.int64)):
+        rows = window_rows[sy == y]
+        if rows.size == 0:
+            continue
+        per_column = 3 * pw / w   # subpixels a view column takes in one panel row
+        columns = int(np.clip(SHARE_ELEMENTS / (rows.size * per_column), 1, min(w, SHARE_COLUMNS)))
+        # a view row over more panel rows than that allows: an even subset of them (a lower
+        # bound then, where each view pixel covers a great many subpixels)
+        keep = max(1, int(SHARE_ELEMENTS // (per_column * columns)))
+        if rows.size > keep:
+            rows = rows[np.linspace(0, rows.size - 1, keep).round().astype(np.int64)]
+        inside = sx < columns
+        phase = np.mod(col[inside][None, :].astype(np.float32) + row[ph - 1 - rows][:, None].astype(np.float32),
+                       np.float32(1.0))   # as Display.view_map (its rows count from the top)
+        vm = phase_to_view(phase.astype(np.float64), views, display.invert)
+        marked = np.zeros(views * columns, bool)
+        marked[vm * columns + sx[inside][None, :]] = True
+        shown += int(marked.sum())
+        total += marked.size
+    return shown / total
 
 
 class ShownSamples:
