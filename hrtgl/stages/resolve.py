@@ -112,7 +112,7 @@ class TraceResolve:
             set_uniform(prog, "ref_view", np.asarray(cams.rig.ref_views, dtype=np.int32))
 
     def list_edges(self, gbuffers, dense, cams) -> None:
-        """edges.comp: list the silhouette pixels (after the hole fill listed the holes);
+        """edges.comp: list the holes the hole fill left empty and the silhouette pixels;
         where the dense stage's trace list takes only shown pixels, over the shown list."""
         w, h = cams.rig.view_size
         shown = dense.trace_list.shown
