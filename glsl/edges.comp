@@ -68,8 +68,7 @@ bool step_to(uint key, uint neighbour) {
 }
 
 #if EDGES_OVER == EDGES_SHOWN
-layout(std430, binding = SHOWN_LIST_BUFFER) readonly buffer ShownList { uint shown_count; uint shown_entries[]; };
-uniform int row_invocations;   // invocations per row of the dispatch (its x size times WG_X)
+#include "common_shown_list.glsl"
 #endif
 
 // Does pixel g need tracing? (one call of list_for_trace, below: each call is inlined,
@@ -138,10 +137,9 @@ bool needs_trace(ivec3 g) {
 
 void main() {
 #if EDGES_OVER == EDGES_SHOWN
-    uint i = gl_GlobalInvocationID.y * uint(row_invocations) + gl_GlobalInvocationID.x;
+    uint i = list_invocation();
     if (i >= shown_count) return;
-    uint e = shown_entries[i];
-    ivec3 g = ivec3(int(e % uint(VIEW_W)), int((e / uint(VIEW_W)) % uint(VIEW_H)), int(e / uint(VIEW_W * VIEW_H)));
+    ivec3 g = shown_pixel(shown_entries[i], ivec2(VIEW_W, VIEW_H));
 #else
     ivec3 g = ivec3(gl_GlobalInvocationID);
     if (g.x >= VIEW_W) return;

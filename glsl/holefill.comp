@@ -129,10 +129,10 @@ void close_stretch(int y, int v, int x1, int x2, uint k1, uint k2) {
 #if RESOLVE_MODE == RESOLVE_TRACE
         imageStore(dense_keys, ivec3(x, y, v), uvec4(EMPTY_KEY));   // a hole, for edges.comp to list
         imageStore(dense_links, ivec3(x, y, v), uvec4(0u));
-        continue;
-#endif
+#else
         imageStore(dense_keys, ivec3(x, y, v), uvec4(k1));
         imageStore(dense_links, ivec3(x, y, v), uvec4(make_link(x2 - x, float(x - x1) / float(x2 - x1))));
+#endif
     }
 }
 

@@ -35,6 +35,7 @@ void main() {
 #include "common_bvh.glsl"
 #include "common_materials.glsl"
 #include "common_hit_surface.glsl"
+#include "common_list_dispatch.glsl"
 
 layout(r32ui, binding = KEY_IMAGE) uniform coherent uimage2DArray dense_keys;
 layout(r32ui, binding = LINK_IMAGE) uniform coherent uimage2DArray dense_links;
@@ -67,7 +68,7 @@ vec3 texture_color_from_references(int n, ivec2 px, float z, vec3 fallback) {
 }
 
 void main() {
-    int i = int((gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x) * gl_WorkGroupSize.x + gl_LocalInvocationID.x);
+    int i = int(list_invocation());
     if (i >= min(int(dispatch.w), TRACE_CAPACITY)) return;
     uvec2 e = entries[i];
     int view = int(e.x);

@@ -8,16 +8,13 @@ layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 
 #include "common_deferred.glsl"
 
-layout(std430, binding = SHOWN_LIST_BUFFER) readonly buffer ShownList { uint count; uint entries[]; };
+#include "common_shown_list.glsl"
+
 layout(rgba8, binding = COLOR_IMAGE) uniform writeonly image2DArray colors;
-uniform int row_invocations;   // invocations per row of the dispatch (its x size times WG_X)
 
 void main() {
-    uint i = gl_GlobalInvocationID.y * uint(row_invocations) + gl_GlobalInvocationID.x;
-    if (i >= count) return;
-    uint e = entries[i];
-    uint w = uint(view_size.x), h = uint(view_size.y);
-    ivec2 px = ivec2(int(e % w), int((e / w) % h));
-    int view = int(e / (w * h));
-    imageStore(colors, ivec3(px, view), vec4(shade_dense(view, px), 1.0));
+    uint i = list_invocation();
+    if (i >= shown_count) return;
+    ivec3 g = shown_pixel(shown_entries[i], view_size);
+    imageStore(colors, g, vec4(shade_dense(g.z, g.xy), 1.0));
 }

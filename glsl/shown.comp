@@ -26,14 +26,14 @@ void main() {
 }
 #else
 layout(r8ui, binding = SHOWN_IMAGE) uniform readonly uimage2DArray shown;
-layout(std430, binding = SHOWN_LIST_BUFFER) buffer ShownList { uint count; uint entries[]; };
+#include "common_shown_list.glsl"
 
 void main() {
     ivec3 g = ivec3(gl_GlobalInvocationID);
     if (g.x >= view_size.x) return;
     if (imageLoad(shown, g).r != 0u) {
-        uint slot = atomicAdd(count, 1u);
-        entries[slot] = (uint(g.z) * uint(view_size.y) + uint(g.y)) * uint(view_size.x) + uint(g.x);
+        uint slot = atomicAdd(shown_count, 1u);
+        shown_entries[slot] = shown_entry(g, view_size);
     }
 }
 #endif

@@ -67,11 +67,14 @@ class Display:
         row = np.mod(self.phase_b * l, 1.0)
         return col, row
 
-    def view_map(self, n_views: int, rows=None) -> np.ndarray:
-        """(rows, 3*width) int view index per subpixel, computed like the GPU does (tables)."""
+    def view_map(self, n_views: int, rows=None, columns=None) -> np.ndarray:
+        """(rows, 3*width) int view index per subpixel, computed like the GPU does (tables);
+        ``rows`` (from the top) and ``columns`` (subpixel columns) select some of them."""
         col, row = self.phase_tables()
         if rows is not None:
             row = row[rows]
+        if columns is not None:
+            col = col[columns]
         phase = np.mod(col[None, :].astype(np.float32) + row[:, None].astype(np.float32), np.float32(1.0))
         return phase_to_view(phase.astype(np.float64), n_views, self.invert)
 

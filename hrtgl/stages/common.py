@@ -118,11 +118,10 @@ def set_uniform(prog, name: str, value) -> None:
 
 def run_over_list(prog, count: int, wg: int) -> None:
     """Dispatch ``prog`` (local size ``wg``) with one invocation per entry of a list of
-    ``count``: in rows of at most MAX_GROUPS workgroups, whose invocations the shader
-    numbers with its ``row_invocations`` uniform (shade_list.comp, edges.comp)."""
+    ``count``: in rows of at most MAX_GROUPS workgroups, which the shader numbers with
+    common_list_dispatch.glsl's list_invocation() (shade_list.comp, edges.comp)."""
     groups = math.ceil(count / wg)
     gx = min(groups, MAX_GROUPS)
-    set_uniform(prog, "row_invocations", gx * wg)
     if groups:
         prog.run(gx, math.ceil(groups / gx), 1)
 

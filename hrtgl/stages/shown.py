@@ -18,13 +18,10 @@ import math
 import numpy as np
 
 from .. import gl
-from ..viewmap import phase_to_view
 from .common import SHOWN_IMAGE, SHOWN_LIST_BUFFER, SHOWN_PASSES, barrier, defines, set_uniform
 
 SHOWN_WG = 64
 LIST_HEADER = 4   # uint: pixels listed
-
-
 SHARE_ROWS = 32          # view rows the estimate samples ...
 SHARE_COLUMNS = 256      # ... and at most this many view columns of each, from the left ...
 SHARE_ELEMENTS = 1 << 18  # ... fewer where their subpixels would pass this many (small views)
@@ -45,7 +42,6 @@ def shown_share(display, views: int, view_size) -> float:
     sx = np.clip(np.floor((k // 3 + (k % 3 + 0.5) / 3.0) * w / pw).astype(np.int64), 0, w - 1)
     window_rows = np.arange(ph)
     sy = np.clip(np.floor((window_rows + 0.5) * h / ph).astype(np.int64), 0, h - 1)
-    col, row = display.phase_tables()
     shown = total = 0
     for y in np.unique(np.linspace(0, h - 1, min(h, SHARE_ROWS)).round().astype(np.int64)):
         rows = window_rows[sy == y]
@@ -59,9 +55,7 @@ def shown_share(display, views: int, view_size) -> float:
         if rows.size > keep:
             rows = rows[np.linspace(0, rows.size - 1, keep).round().astype(np.int64)]
         inside = sx < columns
-        phase = np.mod(col[inside][None, :].astype(np.float32) + row[ph - 1 - rows][:, None].astype(np.float32),
-                       np.float32(1.0))   # as Display.view_map (its rows count from the top)
-        vm = phase_to_view(phase.astype(np.float64), views, display.invert)
+        vm = display.view_map(views, rows=ph - 1 - rows, columns=inside)   # its rows count from the top
         marked = np.zeros(views * columns, bool)
         marked[vm * columns + sx[inside][None, :]] = True
         shown += int(marked.sum())
