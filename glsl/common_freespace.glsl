@@ -2,8 +2,13 @@
 // A background sample ("nothing drawn", moved as if infinitely far) only says that its
 // reference's ray met nothing. The target pixel's own ray may still meet a surface that
 // no reference saw (a disocclusion): the floor seen through a ring, say. The background
-// is accepted only where the nearest reference sees past every point of the target's
-// ray; elsewhere the pixel is traced (--resolve trace) or filled.
+// is accepted only where one of the two references that bracket the view (FREE_SPACE_RANKS,
+// the nearer asked first) sees past every point of the target's ray; elsewhere the pixel
+// is traced (--resolve trace) or filled. A ray that passes behind an object in the nearer
+// reference's sight often passes in front of it in the other's, which looks from the other
+// side: asking both halved the pixels traced on the knot (100 views of 512x384: 1.06 M to
+// 0.53 M) for the same views. The farther references proved no more pixels on the knot or
+// deep (50 views of 512x384): their rays run longer across their rows.
 //
 // A point at view depth z on the ray of target pixel centre X projects into reference r
 // at u(z) = X - D + D * d_h / z (target-pixel units, D = (x_target - x_ref) * W / w_zpp),
@@ -30,13 +35,12 @@ float ref_z(int r, int col, int y) {
 
 float ray_d(int r, int v) { return (view_offset(v) - view_offset(ref_view[r])) * px_per_unit; }
 
-// Does the nearest reference see every point of the target pixel's ray free? It walks
-// the ray column by column, skipping blocks that lie wholly behind it. The other
-// references are not asked where it cannot see: asking them column by column cost more
-// than tracing the pixel (deep, 512x384: 6.2 s against 1.2 s for the test and 1.1 s
-// more tracing), and the trace is exact.
-bool background_seen(int v, int x, int y) {
-    int r0 = int(ref_of_rank[v * N_REFS]);
+// Does reference r0 see every point of view v's pixel (x, y)'s ray free? It walks the ray
+// column by column, skipping blocks that lie wholly behind it. Each reference proves the
+// whole ray alone: letting another reference vouch for the columns one cannot see, column
+// by column, cost more than tracing the pixel (deep, 512x384: 6.2 s against 1.2 s for the
+// test and 1.1 s more tracing), and the trace is exact.
+bool ray_free_in(int r0, int v, int x, int y) {
     float D = ray_d(r0, v);
     float g = float(ref_guard);
     float u_inf = float(x) + 0.5 - D;
@@ -81,6 +85,15 @@ bool background_seen(int v, int x, int y) {
         if (!free_here) return false;
         if (c == c1) return true;
         c += step;
+    }
+    return false;
+}
+
+// Does a bracketing reference of view v see every point of pixel (x, y)'s ray free? (One
+// call site in a loop: llvmpipe runs every inlined copy in every lane.)
+bool background_seen(int v, int x, int y) {
+    for (int k = 0; k < FREE_SPACE_RANKS; ++k) {
+        if (ray_free_in(int(ref_of_rank[v * N_REFS + k]), v, x, y)) return true;
     }
     return false;
 }

@@ -1,8 +1,8 @@
 #version 430
 // Stage 2b: the free-space test of background samples (common_freespace.glsl), one
 // invocation per dense pixel, after reproject.comp and before holefill.comp. Where the
-// nearest reference's sample or the other references' best sample is background and the
-// nearest reference does not see the pixel's whole ray free, the sample is withdrawn: the nearest one's
+// nearest reference's sample or the other references' best sample is background and
+// neither bracketing reference sees the pixel's whole ray free, the sample is withdrawn: the nearest one's
 // becomes UNPROVEN_KEY (holefill.comp treats it as a hole, and shows it only in a row
 // with nothing else), the other references' becomes empty (0 in the complemented link
 // image, reproject.comp).

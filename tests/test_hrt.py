@@ -51,8 +51,9 @@ def test_too_many_bits_is_an_error():
 
 def background_seen_model(z, cams, rig):
     """numpy twin of glsl/common_freespace.glsl background_seen (float32 like the GPU):
-    does the nearest reference see every point of target pixel (x, y)'s ray free?"""
-    from hrtgl.stages.common import BOUNDS_BLOCK, FREE_INF
+    does one of the references that bracket the view (the FREE_SPACE_RANKS nearest) see
+    every point of target pixel (x, y)'s ray free?"""
+    from hrtgl.stages.common import BOUNDS_BLOCK, FREE_INF, FREE_SPACE_RANKS
     f = np.float32
     m, h, rw = z.shape
     inf = f(FREE_INF)
@@ -70,7 +71,14 @@ def background_seen_model(z, cams, rig):
         return (off(v) - off(rig.ref_views[r])) * ppu
 
     def seen(v, x, y):
-        r0 = int(order[v, 0])
+        for k in range(min(m, FREE_SPACE_RANKS)):
+            if free_in(int(order[v, k]), v, x, y):
+                seen.by_other += k > 0      # proven by the other reference of the pair alone
+                return True
+        return False
+    seen.by_other = 0
+
+    def free_in(r0, v, x, y):
         D = ray_d(r0, v)
         u_inf = f(x) + f(0.5) - D
         if abs(D) < 1e-6:
@@ -184,6 +192,7 @@ def numpy_dense(z, cams, lay, fill, free_space=False, warp_refs=None):
             if bg_o:
                 others[v, y, x] = EMPTY_KEY
     numpy_dense.unproven = int(unproven_rows.sum())
+    numpy_dense.by_other = getattr(seen, "by_other", 0)
 
     def at(v, y, i):
         return primary[v, y, i] if 0 <= i < w else EMPTY_KEY
@@ -334,6 +343,7 @@ def test_dense_stage_matches_numpy_model(ctx, fill, free_space):
     assert numpy_dense.cracks > 0          # ... and the crack test
     assert numpy_dense.stretched > 0       # ... and the stretched surfaces
     assert (numpy_dense.unproven > 0) == free_space   # ... and the free-space test
+    assert (numpy_dense.by_other > 0) == free_space   # ... with background the other bracketing reference proves
     assert numpy_dense.farther > 0         # ... and the farther references, where the bracketing pair left nothing
     # the known winner: where the near band lands, it hides the far plane
     depth, _, _ = lay.unpack(keys[:, 1])

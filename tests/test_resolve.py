@@ -201,15 +201,16 @@ def test_list_dispatches_split_into_rows_give_the_same_frame(ctx, small_display,
 
 
 def test_past_the_trace_capacity_holes_take_a_neighbours_sample(ctx, small_display, monkeypatch):
-    """A trace list one attribute layer long (98 K pixels), on the deep scene at 16 views,
-    which lists about a fifth of its 786 K pixels: the pixels past it are not traced, and
-    the holes among them take the sample of their nearer neighbour in the row
+    """A trace list one attribute layer long (98 K pixels), on the deep scene at 16 views
+    and 2 references, which lists 135 K of its 786 K pixels: the pixels past it are not
+    traced, and the holes among them take the sample of their nearer neighbour in the row
     (holefill.comp HOLEFILL_OVERFLOW), so no dense pixel is left empty, and the views lie
-    between the row fill's and the full trace's (measured: 37.5, about 50, 65.6 dB; which
-    pixels the list keeps depends on the order of the listing's atomics)."""
+    between the row fill's and the full trace's (measured: 33.3, about 60, 73.1 dB; which
+    pixels the list keeps depends on the order of the listing's atomics). (With 3
+    references the free-space test proves enough background that it lists under 98 K.)"""
     import hrtgl.methods.hrt as hrt
     scene = load_scene(SCENES / "deep.toml")
-    rig = dict(RIG, views=16)
+    rig = dict(RIG, views=16, refs=2)
     with Renderer(scene, small_display, ctx=ctx, **rig) as r:
         truth = r.views(0, method="ecvir")
         full = psnr_per_view(r.views(0), truth).mean()

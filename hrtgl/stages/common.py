@@ -57,6 +57,7 @@ EDGES_OVERS = {"all": 0, "shown": 1}     # edges.comp's EDGES_OVER values: every
 HOLEFILL_WG = 64
 BOUNDS_BLOCK = 16  # reference columns per block minimum of the free-space test
 FREE_INF = 3.0e38  # the view depth the free-space test gives "nothing drawn"
+FREE_SPACE_RANKS = 2  # references the free-space test asks per view: the bracketing pair (nearer first)
 FILL_MODES = {name: i for i, name in enumerate(FILLS)}       # the shaders' FILL_MODE values
 RESOLVE_MODES = {name: i for i, name in enumerate(RESOLVES)}  # the shaders' RESOLVE_MODE values
 RESOLVE_WG = 64

@@ -19,7 +19,7 @@ import numpy as np
 from .. import gl
 from ..cameras import warp_spans
 from ..errors import HrtglError
-from .common import (RESOLVE_MODES, BOUNDS_BLOCK, BOUNDS_BUFFER, CRACK_SURFACE, FILL_MODES, HOLEFILL_PASSES, HOLEFILL_WG, MAX_GROUPS, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, REF_OF_RANK_BUFFER, REPROJECT_WG,
+from .common import (RESOLVE_MODES, BOUNDS_BLOCK, BOUNDS_BUFFER, CRACK_SURFACE, FILL_MODES, FREE_SPACE_RANKS, HOLEFILL_PASSES, HOLEFILL_WG, MAX_GROUPS, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, REF_OF_RANK_BUFFER, REPROJECT_WG,
                      STATS_BUFFER, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_DEPTH, barrier, defines,
                      set_camera, set_uniform)
 
@@ -141,7 +141,8 @@ class DenseViews:
             self.depthbounds = programs.compute("depthbounds.comp", defines(**dict(extra, WG_X=HOLEFILL_WG)))
             self.bounds_buffer = ctx.buffer(reserve=2 * 4 * self.refs * h * self.bounds_stride)
         if free_space:
-            self.freespace = programs.compute("freespace.comp", defines(**dict(extra, WG_X=HOLEFILL_WG)))
+            self.freespace = programs.compute("freespace.comp", defines(**dict(
+                extra, WG_X=HOLEFILL_WG, FREE_SPACE_RANKS=min(self.refs, FREE_SPACE_RANKS))))
         self.keys = ctx.texture_array((w, h, self.views), 1, dtype="u4")
         self.links = ctx.texture_array((w, h, self.views), 1, dtype="u4")
         for tex in (self.keys, self.links):
