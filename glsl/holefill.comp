@@ -26,10 +26,14 @@
 // where the bracketing pair disagree on what is in front, one that only a reference
 // farther than the pair reaches, and a sample behind a stretched surface (close_stretch).
 // Past the trace list's capacity, HOLEFILL_PASS == HOLEFILL_OVERFLOW (after the trace)
-// gives each hole still empty the sample of its nearer neighbour in the row.
+// gives each hole still empty the sample of its nearer neighbour in the row (dispatched
+// indirectly: resolve.comp sizes it, no workgroups where nothing overflowed, so the frame
+// never waits on reading the count back).
 layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 
 #include "common_keys.glsl"
+// one invocation per (row, view), dispatched in rows of at most MAX_GROUPS workgroups
+#include "common_list_dispatch.glsl"
 
 layout(r32ui, binding = KEY_IMAGE) uniform coherent uimage2DArray dense_keys;
 layout(r32ui, binding = LINK_IMAGE) uniform coherent uimage2DArray dense_links;
@@ -141,7 +145,7 @@ void close_stretch(int y, int v, int x1, int x2, uint k1, uint k2) {
 // never reached takes the key and link of the nearer pixel with a sample in its row
 // (the left one at equal distance), as the row held them before this pass.
 void main() {
-    int row = int(gl_GlobalInvocationID.x);
+    int row = int(list_invocation());
     if (row >= VIEW_H * N_VIEWS) return;
     int y = row % VIEW_H;
     int v = row / VIEW_H;
@@ -161,7 +165,7 @@ void main() {
 }
 #else
 void main() {
-    int row = int(gl_GlobalInvocationID.x);
+    int row = int(list_invocation());
     if (row >= VIEW_H * N_VIEWS) return;
     int y = row % VIEW_H;
     int v = row / VIEW_H;

@@ -8,7 +8,7 @@
 // pixel, dispatched indirectly with the listing's count, so the cost follows their number:
 // RESOLVE_STEP == RESOLVE_SIZE, one invocation, writes that dispatch's size from the
 // count (rows of at most MAX_GROUPS workgroups: GL's least limit of a dispatch's x size),
-// RESOLVE_STEP == RESOLVE_RAYS traces.
+// and that of the overflow pass after it (holefill.comp), RESOLVE_STEP == RESOLVE_RAYS traces.
 // The sample goes into the attribute array's layers past the references, at the pixel's
 // list slot (which its link holds), so shading reads it like any other sample. A textured
 // surface takes its texture colour as the rasterizer would sample it (common_hit_surface.glsl);
@@ -20,11 +20,19 @@ layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 #if RESOLVE_STEP == RESOLVE_SIZE
 // dispatch: x, y, z = workgroups of the trace, w = pixels listed (may pass the capacity)
 layout(std430, binding = TRACE_LIST_BUFFER) buffer TraceList { uvec4 dispatch; };
+// the workgroups of holefill.comp's HOLEFILL_OVERFLOW pass (OVERFLOW_GROUPS of them, one
+// invocation per row), none where everything listed was traced
+layout(std430, binding = OVERFLOW_DISPATCH_BUFFER) writeonly buffer OverflowDispatch { uvec4 overflow_dispatch; };
+
+// ``groups`` workgroups in rows of at most MAX_GROUPS (common_list_dispatch.glsl)
+uvec3 in_rows(uint groups) {
+    uint x = min(groups, uint(MAX_GROUPS));
+    return uvec3(x, x == 0u ? 1u : (groups + x - 1u) / x, 1u);
+}
 
 void main() {
-    uint groups = (min(dispatch.w, uint(TRACE_CAPACITY)) + uint(RESOLVE_WG) - 1u) / uint(RESOLVE_WG);
-    uint x = min(groups, uint(MAX_GROUPS));
-    dispatch.xyz = uvec3(x, x == 0u ? 1u : (groups + x - 1u) / x, 1u);
+    dispatch.xyz = in_rows((min(dispatch.w, uint(TRACE_CAPACITY)) + uint(RESOLVE_WG) - 1u) / uint(RESOLVE_WG));
+    overflow_dispatch = uvec4(in_rows(dispatch.w > uint(TRACE_CAPACITY) ? uint(OVERFLOW_GROUPS) : 0u), 0u);
 }
 #else
 

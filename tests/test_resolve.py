@@ -185,8 +185,9 @@ def test_a_panel_frame_traces_only_what_the_panel_shows(ctx, small_display, knot
 def test_list_dispatches_split_into_rows_give_the_same_frame(ctx, small_display, knot, monkeypatch):
     """GL guarantees only 65535 workgroups along a dispatch's x, fewer than a large trace
     list or shown list needs: the trace (sized on the GPU by resolve.comp's RESOLVE_SIZE
-    step), edges.comp and the list shading go in rows of at most MAX_GROUPS workgroups.
-    With MAX_GROUPS = 3 every one of them takes several rows, and the frame is the same."""
+    step), edges.comp, the list shading and the hole fill's rows go in rows of at most
+    MAX_GROUPS workgroups. With MAX_GROUPS = 3 every one of them takes several rows, and
+    the frame is the same."""
     import hrtgl.stages.common as common
     kw = dict(ctx=ctx, views=8, view_size=(256, 192), resolve="trace", panel_pass="two-pass")
     with Renderer(knot, small_display, **kw) as r:
@@ -207,8 +208,11 @@ def test_past_the_trace_capacity_holes_take_a_neighbours_sample(ctx, small_displ
     (holefill.comp HOLEFILL_OVERFLOW), so no dense pixel is left empty, and the views lie
     between the row fill's and the full trace's (measured: 33.3, about 60, 73.1 dB; which
     pixels the list keeps depends on the order of the listing's atomics). (With 3
-    references the free-space test proves enough background that it lists under 98 K.)"""
+    references the free-space test proves enough background that it lists under 98 K.)
+    The overflow pass is sized on the GPU (no count read back), here in rows of at most 5
+    workgroups (MAX_GROUPS: its 48 take 10)."""
     import hrtgl.methods.hrt as hrt
+    import hrtgl.stages.common as common
     scene = load_scene(SCENES / "deep.toml")
     rig = dict(RIG, views=16, refs=2)
     with Renderer(scene, small_display, ctx=ctx, **rig) as r:
@@ -217,6 +221,7 @@ def test_past_the_trace_capacity_holes_take_a_neighbours_sample(ctx, small_displ
         r.set_resolve("fill")
         fill = psnr_per_view(r.views(0), truth).mean()
     monkeypatch.setattr(hrt, "trace_layers", lambda *args, **kw: 1)
+    monkeypatch.setattr(common, "MAX_GROUPS", 5)
     with Renderer(scene, small_display, ctx=ctx, **rig) as r:
         short = psnr_per_view(r.views(0), truth).mean()
         stats = r.dense_stats()

@@ -20,7 +20,7 @@ from .. import gl
 from ..cameras import warp_spans
 from ..errors import HrtglError
 from .common import (RESOLVE_MODES, BOUNDS_BLOCK, BOUNDS_BUFFER, CRACK_SURFACE, FILL_MODES, FREE_SPACE_RANKS, HOLEFILL_PASSES, HOLEFILL_WG, MAX_GROUPS, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, REF_OF_RANK_BUFFER, REPROJECT_WG,
-                     STATS_BUFFER, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_DEPTH, barrier, defines,
+                     STATS_BUFFER, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_DEPTH, barrier, defines, run_over_list,
                      set_camera, set_uniform)
 
 EMPTY_KEY = 0xFFFFFFFF
@@ -215,21 +215,20 @@ class DenseViews:
             self.links.bind_to_image(LINK_IMAGE, read=True, write=True)
             self.stats_buffer.bind_to_storage_buffer(STATS_BUFFER)
             self.ref_of_rank_buffer.bind_to_storage_buffer(REF_OF_RANK_BUFFER)
-            self.holefill.run(math.ceil(h * self.views / HOLEFILL_WG), 1, 1)
+            run_over_list(self.holefill, h * self.views, HOLEFILL_WG)   # one invocation per row
             barrier(self.ctx, "texture", "buffer")
 
-    def fill_overflow(self) -> bool:
+    def fill_overflow(self) -> None:
         """--resolve trace, after the trace: where more pixels were listed than the trace
         list holds, the holes left empty take their nearer neighbour's sample along the row
-        (holefill.comp HOLEFILL_OVERFLOW); whether there were any."""
-        if self.trace_list is None or self.trace_list.listed() <= self.trace_list.capacity:
-            return False
-        h = self.size[1]
+        (holefill.comp HOLEFILL_OVERFLOW). Dispatched indirectly with the size resolve.comp
+        wrote (no workgroups where nothing overflowed): no count is read back."""
+        if self.trace_list is None:
+            return
         self.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
         self.links.bind_to_image(LINK_IMAGE, read=True, write=True)
-        self.overflow.run(math.ceil(h * self.views / HOLEFILL_WG), 1, 1)
+        self.overflow.run_indirect(self.trace_list.overflow_dispatch)
         barrier(self.ctx, "image", "texture")
-        return True
 
     def _depth_bounds(self, depth_glo: int, cams) -> None:
         """depthbounds.comp: per reference row, the nearest and farthest surface and block minima."""

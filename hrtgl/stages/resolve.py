@@ -14,8 +14,8 @@ reference sample (glsl/common_dense.glsl, common_trace.glsl).
 
 At most ``capacity`` pixels a frame are traced (trace_layers() attribute layers, each
 the size of a reference); past it, holes take their nearer neighbour's sample in the
-row (DenseViews.fill_overflow) and edges keep their warped sample, and stats() says
-how many.
+row (DenseViews.fill_overflow, dispatched with the size resolve.comp writes: the frame
+reads no count back) and edges keep their warped sample, and stats() says how many.
 """
 from __future__ import annotations
 
@@ -26,7 +26,7 @@ import numpy as np
 from ..rig import MAX_TEXTURE_BYTES, MAX_VIEWS
 from .dense import same_surface_bins
 from .gbuffer import BYTES_PER_TEXEL
-from .common import (ATTRIBUTE_IMAGE, CRACK_SURFACE, EDGES_OVERS, KEY_IMAGE, LINK_IMAGE, RESOLVE_STEPS, RESOLVE_WG,
+from .common import (ATTRIBUTE_IMAGE, CRACK_SURFACE, EDGES_OVERS, HOLEFILL_WG, KEY_IMAGE, LINK_IMAGE, OVERFLOW_DISPATCH_BUFFER, RESOLVE_STEPS, RESOLVE_WG,
                      SAME_SURFACE, TRACE_LIST_BUFFER, UNIT_REF_ATTRIBUTES, UNIT_SHOWN, barrier, defines,
                      run_over_list, set_camera, set_uniform)
 
@@ -62,6 +62,8 @@ class TraceList:
     def __init__(self, ctx, capacity: int):
         self.capacity = int(capacity)
         self.buffer = ctx.buffer(reserve=LIST_HEADER + 8 * self.capacity)
+        # the overflow pass's indirect dispatch (resolve.comp writes it; DenseViews.fill_overflow)
+        self.overflow_dispatch = ctx.buffer(np.array([0, 1, 1, 0], np.uint32).tobytes())
         self.shown = None   # a ShownSamples: list only the pixels the panel shows (None: all)
 
     def defines(self) -> dict:
@@ -69,6 +71,7 @@ class TraceList:
 
     def reset(self) -> None:
         self.buffer.write(np.array([0, 1, 1, 0], np.uint32).tobytes(), offset=0)
+        self.overflow_dispatch.write(np.array([0, 1, 1, 0], np.uint32).tobytes())
 
     def bind(self, prog) -> None:
         """For ``prog`` (one that lists pixels: edges.comp; resolve.comp reads the list)."""
@@ -83,7 +86,8 @@ class TraceList:
     def release(self) -> None:
         if self.buffer is not None:
             self.buffer.release()
-            self.buffer = None
+            self.overflow_dispatch.release()
+            self.buffer = self.overflow_dispatch = None
 
 
 class TraceResolve:
@@ -97,7 +101,8 @@ class TraceResolve:
         self.bvh = bvh
         refs = cams.rig.refs
         w, h = cams.rig.view_size
-        trace = dict(N_REFS=refs, WG_X=RESOLVE_WG, **bvh.defines(), **layout.defines(), **trace_list.defines())
+        trace = dict(N_REFS=refs, WG_X=RESOLVE_WG, **bvh.defines(), **layout.defines(), **trace_list.defines(),
+                     OVERFLOW_GROUPS=math.ceil(h * cams.rig.views / HOLEFILL_WG))
         self.prog = programs.compute("resolve.comp", defines(**dict(trace, RESOLVE_STEP=RESOLVE_STEPS["rays"])))
         self.size_prog = programs.compute("resolve.comp", defines(**dict(trace, WG_X=1, RESOLVE_STEP=RESOLVE_STEPS["size"])))
         near, far = cams.camera.near, cams.camera.far
@@ -143,6 +148,7 @@ class TraceResolve:
         dense.links.bind_to_image(LINK_IMAGE, read=True, write=True)   # a traced pixel's link: its slot
         gbuffers.attributes.bind_to_image(ATTRIBUTE_IMAGE, read=False, write=True)
         dense.trace_list.bind(self.prog)
+        dense.trace_list.overflow_dispatch.bind_to_storage_buffer(OVERFLOW_DISPATCH_BUFFER)
         barrier(self.ctx, "storage")
         self.size_prog.run(1, 1, 1)
         barrier(self.ctx, "command", "storage", "image")
