@@ -6,6 +6,9 @@
 // with any once, so that farwarp.comp works on those rows only. One invocation per 32
 // pixels of a row (one mask word: llvmpipe's cost per workgroup would exceed the loads'
 // with one pixel each); the buffer is cleared to 0 before the pass.
+// EMPTYROWS_STEP == EMPTYROWS_SIZE, one invocation after it, writes farwarp.comp's indirect
+// dispatch from the count (a workgroup per listed row, in rows of at most MAX_GROUPS; none
+// where nothing is listed), so the frame never waits on reading the count back.
 layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 
 #include "common_keys.glsl"
@@ -20,6 +23,14 @@ layout(std430, binding = FAR_ROWS_BUFFER) buffer FarRows {
     uint marks[N_VIEWS * VIEW_H * MASK_WORDS];   // bit x % 32 of word [(v * VIEW_H + y) * MASK_WORDS + x / 32]: such a pixel
 };
 
+#if EMPTYROWS_STEP == EMPTYROWS_SIZE
+layout(std430, binding = FAR_DISPATCH_BUFFER) writeonly buffer FarDispatch { uvec4 far_dispatch; };   // x, y, z
+
+void main() {
+    uint y = min(listed, uint(MAX_GROUPS));
+    far_dispatch = uvec4(1u, y, y == 0u ? 0u : (listed + y - 1u) / y, 0u);
+}
+#else
 void main() {
     ivec3 g = ivec3(gl_GlobalInvocationID);
     if (g.x >= MASK_WORDS) return;
@@ -35,3 +46,4 @@ void main() {
     atomicMax(first_not[row], ~uint(g.x * 32 + findLSB(bits)));
     if (atomicMax(last_plus[row], uint(g.x * 32 + findMSB(bits) + 1)) == 0u) row_list[atomicAdd(listed, 1u)] = row;
 }
+#endif

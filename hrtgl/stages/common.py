@@ -31,6 +31,7 @@ SLOT_MATERIAL_BUFFER = 16
 SLOT_UV_BUFFER = 17
 SHOWN_LIST_BUFFER = 18   # stages/shown.py: the dense pixels the panel shows
 OVERFLOW_DISPATCH_BUFFER = 19   # resolve.comp -> holefill.comp HOLEFILL_OVERFLOW: its workgroups, 0 when nothing overflowed
+FAR_DISPATCH_BUFFER = 20   # emptyrows.comp -> farwarp.comp: its workgroups, one per listed row
 # image units
 KEY_IMAGE = 0
 LINK_IMAGE = 1
@@ -54,6 +55,7 @@ MAX_GROUPS = 65535     # GL_MAX_COMPUTE_WORK_GROUP_COUNT, the least a GL 4.3 imp
 SHOWN_PASSES = {"mark": 0, "list": 1}   # shown.comp's SHOWN_PASS values (stages/shown.py)
 HOLEFILL_PASSES = {"rows": 0, "overflow": 1}   # holefill.comp's HOLEFILL_PASS values
 RESOLVE_STEPS = {"size": 0, "rays": 1}   # resolve.comp's RESOLVE_STEP values: size the dispatch, trace
+EMPTYROWS_STEPS = {"mark": 0, "size": 1}   # emptyrows.comp's EMPTYROWS_STEP values: list the rows, size farwarp.comp's dispatch
 EDGES_OVERS = {"all": 0, "shown": 1}     # edges.comp's EDGES_OVER values: every dense pixel, the shown list
 HOLEFILL_WG = 64
 BOUNDS_BLOCK = 16  # reference columns per block minimum of the free-space test
@@ -85,7 +87,8 @@ def defines(**extra) -> dict:
         "STATS_BUFFER": STATS_BUFFER, "BOUNDS_BUFFER": BOUNDS_BUFFER, "MATERIAL_BUFFER": MATERIAL_BUFFER,
         "TRACE_LIST_BUFFER": TRACE_LIST_BUFFER, "SLOT_MATERIAL_BUFFER": SLOT_MATERIAL_BUFFER, "SLOT_UV_BUFFER": SLOT_UV_BUFFER,
         "ATTRIBUTE_IMAGE": ATTRIBUTE_IMAGE, "RESOLVE_FILL": RESOLVE_MODES["fill"], "RESOLVE_TRACE": RESOLVE_MODES["trace"], "KEY_IMAGE": KEY_IMAGE, "LINK_IMAGE": LINK_IMAGE,
-        "UNIT_SHOWN": UNIT_SHOWN, "SHOWN_LIST_BUFFER": SHOWN_LIST_BUFFER, "OVERFLOW_DISPATCH_BUFFER": OVERFLOW_DISPATCH_BUFFER, "COLOR_IMAGE": COLOR_IMAGE,
+        "UNIT_SHOWN": UNIT_SHOWN, "SHOWN_LIST_BUFFER": SHOWN_LIST_BUFFER, "OVERFLOW_DISPATCH_BUFFER": OVERFLOW_DISPATCH_BUFFER, "FAR_DISPATCH_BUFFER": FAR_DISPATCH_BUFFER,
+        "EMPTYROWS_MARK": EMPTYROWS_STEPS["mark"], "EMPTYROWS_SIZE": EMPTYROWS_STEPS["size"], "EMPTYROWS_STEP": EMPTYROWS_STEPS["mark"], "COLOR_IMAGE": COLOR_IMAGE,
         "SHOWN_IMAGE": SHOWN_IMAGE, "SHOWN_MARK": SHOWN_PASSES["mark"], "SHOWN_LIST": SHOWN_PASSES["list"],
         "HOLEFILL_ROWS": HOLEFILL_PASSES["rows"], "HOLEFILL_OVERFLOW": HOLEFILL_PASSES["overflow"],
         "HOLEFILL_PASS": HOLEFILL_PASSES["rows"], "HOLE_LINKS": 1,

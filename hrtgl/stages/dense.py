@@ -19,7 +19,7 @@ import numpy as np
 from .. import gl
 from ..cameras import warp_spans
 from ..errors import HrtglError
-from .common import (RESOLVE_MODES, BOUNDS_BLOCK, BOUNDS_BUFFER, CRACK_SURFACE, FILL_MODES, FREE_SPACE_RANKS, HOLEFILL_PASSES, HOLEFILL_WG, MAX_GROUPS, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, REF_OF_RANK_BUFFER, REPROJECT_WG,
+from .common import (RESOLVE_MODES, BOUNDS_BLOCK, BOUNDS_BUFFER, CRACK_SURFACE, EMPTYROWS_STEPS, FAR_DISPATCH_BUFFER, FILL_MODES, FREE_SPACE_RANKS, HOLEFILL_PASSES, HOLEFILL_WG, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, REF_OF_RANK_BUFFER, REPROJECT_WG,
                      STATS_BUFFER, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_DEPTH, barrier, defines, run_over_list,
                      set_camera, set_uniform)
 
@@ -122,9 +122,12 @@ class DenseViews:
         # the other bracketing reference (none with one reference, or warp_refs = 1)
         self.reproject_other = (programs.compute("reproject.comp", defines(**dict(extra, WARP_PASS=1)))
                                 if self.warp_refs >= 2 else None)
-        self.emptyrows = self.farwarp = self.far_rows = None
+        self.emptyrows = self.farwarp = self.far_rows = self.farsize = self.far_dispatch = None
         if self.far:
             self.emptyrows = programs.compute("emptyrows.comp", defines(**dict(extra, WG_X=EMPTYROWS_WG)))
+            self.farsize = programs.compute("emptyrows.comp", defines(**dict(extra, WG_X=1,
+                                                                           EMPTYROWS_STEP=EMPTYROWS_STEPS["size"])))
+            self.far_dispatch = ctx.buffer(np.array([1, 0, 0, 0], np.uint32).tobytes())
             self.farwarp = programs.compute("farwarp.comp", defines(**dict(extra, WG_X=FARWARP_WG, WG_Y=1)))
             self.far_rows = ctx.buffer(reserve=4 * (1 + (3 + math.ceil(w / 32)) * self.views * h))
         self.trace_list = trace_list
@@ -193,14 +196,17 @@ class DenseViews:
             if self.far:
                 self.far_rows.bind_to_storage_buffer(FAR_ROWS_BUFFER)
                 self.emptyrows.run(math.ceil(math.ceil(w / 32) / EMPTYROWS_WG), h, self.views)
-                barrier(self.ctx, "storage", "buffer")   # farwarp.comp, and the count read here
-                listed = int(np.frombuffer(self.far_rows.read(4), np.uint32)[0])
-                if listed:
-                    self._depth_bounds(depth_glo, cams)
-                    bounds_done = True
-                    self.ref_of_rank_buffer.bind_to_storage_buffer(REF_OF_RANK_BUFFER)
-                    self.farwarp.run(1, min(listed, MAX_GROUPS), math.ceil(listed / MAX_GROUPS))
-                    barrier(self.ctx, "image")
+                barrier(self.ctx, "storage")
+                # farwarp.comp's dispatch sized on the GPU from the rows listed (none: no
+                # workgroups): the frame reads no count back
+                self.far_dispatch.bind_to_storage_buffer(FAR_DISPATCH_BUFFER)
+                self.farsize.run(1, 1, 1)
+                barrier(self.ctx, "command", "storage")
+                self._depth_bounds(depth_glo, cams)
+                bounds_done = True
+                self.ref_of_rank_buffer.bind_to_storage_buffer(REF_OF_RANK_BUFFER)
+                self.farwarp.run_indirect(self.far_dispatch)
+                barrier(self.ctx, "image")
         if self.free_space:
             with timer.stage("free_space"):
                 if not bounds_done:
@@ -262,13 +268,13 @@ class DenseViews:
     def release(self):
         if self.keys is not None:
             self.programs.put(self.reproject)
-            for prog in (self.reproject_other, self.emptyrows, self.farwarp, self.depthbounds, self.freespace,
-                         self.overflow):
+            for prog in (self.reproject_other, self.emptyrows, self.farsize, self.farwarp, self.depthbounds,
+                         self.freespace, self.overflow):
                 if prog is not None:
                     self.programs.put(prog)
             self.programs.put(self.holefill)
         for name in ("keys", "links", "ref_of_rank_buffer", "stats_buffer", "bounds_buffer", "far_rows",
-                     "trace_list"):
+                     "far_dispatch", "trace_list"):
             obj = getattr(self, name, None)
             if obj is not None:
                 obj.release()
