@@ -2,22 +2,29 @@
 // A background sample ("nothing drawn", moved as if infinitely far) only says that its
 // reference's ray met nothing. The target pixel's own ray may still meet a surface that
 // no reference saw (a disocclusion): the floor seen through a ring, say. The background
-// is accepted only where one of the two references that bracket the view (FREE_SPACE_RANKS,
-// the nearer asked first) sees past every point of the target's ray; elsewhere the pixel
-// is traced (--resolve trace) or filled. A ray that passes behind an object in the nearer
-// reference's sight often passes in front of it in the other's, which looks from the other
-// side: asking both halved the pixels traced on the knot (100 views of 512x384: 1.06 M to
-// 0.53 M) for the same views. The farther references proved no more pixels on the knot or
-// deep (50 views of 512x384): their rays run longer across their rows.
+// is accepted only where the two references that bracket the view (FREE_SPACE_RANKS)
+// together see past every point of the target's ray: the nearer one walks the ray from
+// its far end, and where it meets a stretch it cannot see, the other walks the rest (a ray
+// that passes behind an object in the nearer reference's sight often passes in front of
+// it in the other's, which looks from the other side). Elsewhere the pixel is traced
+// (--resolve trace) or filled. Measured in one process at the seed rig (100 views of
+// 1024x768, rotating order, 2 rounds), against the nearer reference alone: knot trace
+// 1,307 -> 948 ms, free_space 1,444 -> 1,749 ms; deep trace 4,291 -> 3,125 ms, free_space
+// 3,251 -> 4,167 ms: the frame the same within the noise, with fewer rays (deep at 50 views
+// of 512x384: 2.13 M traced with the nearer one alone and no margin, 1.30 M). The other walking the hull of every stretch the first cannot see (which makes the
+// first walk the whole ray) halved deep's rays again, but its walks cost more than that
+// saved (knot +1.2 s). The farther references proved no more (knot, deep, 50 views of
+// 512x384): their rays run longer across their rows.
 //
 // A point at view depth z on the ray of target pixel centre X projects into reference r
 // at u(z) = X - D + D * d_h / z (target-pixel units, D = (x_target - x_ref) * W / w_zpp),
 // so the ray is the row segment from u(far_depth) to u(z_lo), z_lo being the nearest
 // depth reference r sees in that row (anything nearer is free) and far_depth a bound
 // of the scene's depth (anything farther is empty). Column by column, the
-// reference must not see a surface nearer than the ray's nearest point in the column
-// (one that crosses the column's stretch of the ray passes within a pixel of it: the
-// target sees it beside this pixel, not here; a silhouette, not an occluder).
+// reference must see a surface FREE_MARGIN farther than the ray's farthest point in the
+// column, or nothing (a surface just behind the ray may bulge in front of it between two
+// samples: a ray grazing it; deep had three such pixels shown as background where the
+// margin was 0 and only the nearest point counted).
 // A per-row, per-block minimum of the references' depth (depthbounds.comp) skips the
 // blocks that are all farther. A ray leaving the reference's frame is not proven.
 // Needs: common_camera.glsl, common_gbuffer.glsl, ref_depth, ref_view, px_per_unit, far_depth and
@@ -35,12 +42,14 @@ float ref_z(int r, int col, int y) {
 
 float ray_d(int r, int v) { return (view_offset(v) - view_offset(ref_view[r])) * px_per_unit; }
 
-// Does reference r0 see every point of view v's pixel (x, y)'s ray free? It walks the ray
-// column by column, skipping blocks that lie wholly behind it. Each reference proves the
-// whole ray alone: letting another reference vouch for the columns one cannot see, column
-// by column, cost more than tracing the pixel (deep, 512x384: 6.2 s against 1.2 s for the
-// test and 1.1 s more tracing), and the trace is exact.
-bool ray_free_in(int r0, int v, int x, int y) {
+// Does reference r0 see the points of view v's pixel (x, y)'s ray with t in [t_from, t_to]
+// free? It walks them column by column from the far end, skipping blocks that lie wholly
+// behind the ray. At the first column it cannot see, [t_from, t_to] becomes what is left
+// (from that column's far end on), for the next reference. (Letting another reference
+// vouch for each hidden column on its own, column by column, cost more than tracing the
+// pixel: deep, 512x384, 6.2 s against 1.2 s for the test and 1.1 s more tracing; the
+// trace is exact.)
+bool ray_free_in(int r0, int v, int x, int y, inout float t_from, inout float t_to) {
     float D = ray_d(r0, v);
     float g = float(ref_guard);
     float u_inf = float(x) + 0.5 - D;
@@ -50,11 +59,12 @@ bool ray_free_in(int r0, int v, int x, int y) {
     }
     int base = (r0 * VIEW_H + y) * BOUNDS_STRIDE;
     float z_lo = bounds[base];                              // nearer than this: free in r0
-    float t_hi = z_lo >= FREE_INF ? 0.0 : zero_parallax / z_lo;
+    float t_hi = min(z_lo >= FREE_INF ? 0.0 : zero_parallax / z_lo, t_to);
     // farther than every surface of the scene: empty. (Not the farthest surface this
     // reference sees in the row: the far inside of a ring, seen through it by the target
     // alone, lies beyond that.)
-    float t_lo = z_lo >= FREE_INF ? 0.0 : zero_parallax / far_depth;
+    float t_lo = max(z_lo >= FREE_INF ? 0.0 : zero_parallax / far_depth, t_from);
+    if (t_lo > t_hi) return true;                           // all of [t_from, t_to] is free there
     int c0 = int(floor(u_inf + D * t_lo + g));
     int c1 = int(floor(u_inf + D * t_hi + g));
     // no surface in that stretch of the row: all of it is free (the walk would say so, block by block)
@@ -66,13 +76,13 @@ bool ray_free_in(int r0, int v, int x, int y) {
     for (int n = 0; n <= 2 * ref_size.x; ++n) {
         float lo = (D > 0.0 ? float(c) : float(c + 1)) - g;   // column edge nearer u_inf
         float hi = (D > 0.0 ? float(c + 1) : float(c)) - g;
-        float ta = max((lo - u_inf) / D, t_lo);
-        float tb = min((hi - u_inf) / D, t_hi);
+        float ta = max((lo - u_inf) / D, t_lo);               // the column's farthest point
+        float tb = min((hi - u_inf) / D, t_hi);               // ... and nearest
+        float z_far = ta <= 0.0 ? FREE_INF : zero_parallax / ta * (1.0 + FREE_MARGIN);
         bool inside = c >= 0 && c < ref_size.x;
         bool free_here = false;
         if (inside) {
             int b = c / BOUNDS_BLOCK;
-            float z_far = ta <= 0.0 ? FREE_INF : zero_parallax / ta;
             float b_min = bounds[base + 2 + b];
             if (b_min >= FREE_INF || b_min > z_far) {      // the rest of this block is free
                 int last = step > 0 ? b * BOUNDS_BLOCK + BOUNDS_BLOCK - 1 : b * BOUNDS_BLOCK;
@@ -80,20 +90,26 @@ bool ray_free_in(int r0, int v, int x, int y) {
                 c = last + step;
                 continue;
             }
-            free_here = tb <= 0.0 || ref_z(r0, c, y) >= zero_parallax / tb;
+            free_here = tb <= 0.0 || ref_z(r0, c, y) >= z_far;
         }
-        if (!free_here) return false;
+        if (!free_here) {
+            // the walk runs from the far end: all before this column is free, the rest unknown
+            t_from = ta;
+            t_to = t_hi;
+            return false;
+        }
         if (c == c1) return true;
         c += step;
     }
-    return false;
+    return false;                                           // (a ray longer than the loop allows)
 }
 
-// Does a bracketing reference of view v see every point of pixel (x, y)'s ray free? (One
+// Do the references that bracket view v see every point of pixel (x, y)'s ray free? (One
 // call site in a loop: llvmpipe runs every inlined copy in every lane.)
 bool background_seen(int v, int x, int y) {
+    float t_from = 0.0, t_to = FREE_INF;
     for (int k = 0; k < FREE_SPACE_RANKS; ++k) {
-        if (ray_free_in(int(ref_of_rank[v * N_REFS + k]), v, x, y)) return true;
+        if (ray_free_in(int(ref_of_rank[v * N_REFS + k]), v, x, y, t_from, t_to)) return true;
     }
     return false;
 }

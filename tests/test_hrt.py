@@ -51,9 +51,10 @@ def test_too_many_bits_is_an_error():
 
 def background_seen_model(z, cams, rig):
     """numpy twin of glsl/common_freespace.glsl background_seen (float32 like the GPU):
-    does one of the references that bracket the view (the FREE_SPACE_RANKS nearest) see
-    every point of target pixel (x, y)'s ray free?"""
-    from hrtgl.stages.common import BOUNDS_BLOCK, FREE_INF, FREE_SPACE_RANKS
+    do the references that bracket the view (the FREE_SPACE_RANKS nearest) see every point
+    of target pixel (x, y)'s ray free, the nearer one from the ray's far end, the next from
+    the first column the one before could not see on?"""
+    from hrtgl.stages.common import BOUNDS_BLOCK, FREE_INF, FREE_MARGIN, FREE_SPACE_RANKS
     f = np.float32
     m, h, rw = z.shape
     inf = f(FREE_INF)
@@ -63,6 +64,7 @@ def background_seen_model(z, cams, rig):
     far_depth = f(cams.camera.far)   # DenseViews.run without a far_depth: the far plane
     blocks = [rz[:, :, b:b + BOUNDS_BLOCK].min(axis=2) for b in range(0, rw, BOUNDS_BLOCK)]
     dh, g = f(rig.zero_parallax), f(cams.guard)
+    margin = f(1) + f(FREE_MARGIN)
     ppu = f(rig.view_size[0] / cams.zpp_width)
     order = np.argsort(cams.reference_ranks(), axis=1)
     off = lambda n: (f(n) - f(0.5) * f(rig.views - 1)) * f(rig.spacing)
@@ -71,14 +73,15 @@ def background_seen_model(z, cams, rig):
         return (off(v) - off(rig.ref_views[r])) * ppu
 
     def seen(v, x, y):
+        span = [f(0), inf]
         for k in range(min(m, FREE_SPACE_RANKS)):
-            if free_in(int(order[v, k]), v, x, y):
-                seen.by_other += k > 0      # proven by the other reference of the pair alone
+            if free_in(int(order[v, k]), v, x, y, span):
+                seen.by_other += k > 0      # proven with the other reference of the pair
                 return True
         return False
     seen.by_other = 0
 
-    def free_in(r0, v, x, y):
+    def free_in(r0, v, x, y, span):
         D = ray_d(r0, v)
         u_inf = f(x) + f(0.5) - D
         if abs(D) < 1e-6:
@@ -86,8 +89,10 @@ def background_seen_model(z, cams, rig):
             if 0 <= c < rw:
                 return bool(rz[r0, y, c] >= inf)
         z_lo = row_min[r0, y]
-        t_hi = f(0) if z_lo >= inf else dh / z_lo
-        t_lo = f(0) if z_lo >= inf else dh / far_depth
+        t_hi = min(f(0) if z_lo >= inf else dh / z_lo, span[1])
+        t_lo = max(f(0) if z_lo >= inf else dh / far_depth, span[0])
+        if t_lo > t_hi:
+            return True
         c0, c1 = int(np.floor(u_inf + D * t_lo + g)), int(np.floor(u_inf + D * t_hi + g))
         step = 1 if c1 >= c0 else -1
         c = c0
@@ -96,18 +101,19 @@ def background_seen_model(z, cams, rig):
             hi = f(c + 1 if D > 0 else c) - g
             ta = max((lo - u_inf) / D, t_lo)
             tb = min((hi - u_inf) / D, t_hi)
+            z_far = inf if ta <= 0 else dh / ta * margin
             free_here = False
             if 0 <= c < rw:
                 b = c // BOUNDS_BLOCK
-                z_far = inf if ta <= 0 else dh / ta
                 if blocks[b][r0, y] >= inf or blocks[b][r0, y] > z_far:
                     last = b * BOUNDS_BLOCK + BOUNDS_BLOCK - 1 if step > 0 else b * BOUNDS_BLOCK
                     if (c1 - last) * step <= 0:
                         return True
                     c = last + step
                     continue
-                free_here = tb <= 0 or rz[r0, y, c] >= dh / tb
+                free_here = tb <= 0 or rz[r0, y, c] >= z_far
             if not free_here:
+                span[:] = [ta, t_hi]      # the rest of the ray, for the next reference
                 return False
             if c == c1:
                 return True

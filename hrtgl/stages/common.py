@@ -61,6 +61,7 @@ HOLEFILL_WG = 64
 BOUNDS_BLOCK = 16  # reference columns per block minimum of the free-space test
 FREE_INF = 3.0e38  # the view depth the free-space test gives "nothing drawn"
 FREE_SPACE_RANKS = 2  # references the free-space test asks per view: the bracketing pair (nearer first)
+FREE_MARGIN = 0.01    # the free-space test's surface must lie this fraction behind the ray's farthest point in a column
 FILL_MODES = {name: i for i, name in enumerate(FILLS)}       # the shaders' FILL_MODE values
 RESOLVE_MODES = {name: i for i, name in enumerate(RESOLVES)}  # the shaders' RESOLVE_MODE values
 RESOLVE_WG = 64
@@ -94,7 +95,7 @@ def defines(**extra) -> dict:
         "HOLEFILL_PASS": HOLEFILL_PASSES["rows"], "HOLE_LINKS": 1,
         "RESOLVE_SIZE": RESOLVE_STEPS["size"], "RESOLVE_RAYS": RESOLVE_STEPS["rays"], "MAX_GROUPS": MAX_GROUPS,
         "EDGES_ALL": EDGES_OVERS["all"], "EDGES_SHOWN": EDGES_OVERS["shown"], "EDGES_OVER": EDGES_OVERS["all"],
-        "PHASE_EPS": float(PHASE_EPS), "FREE_INF": FREE_INF,
+        "PHASE_EPS": float(PHASE_EPS), "FREE_INF": FREE_INF, "FREE_MARGIN": float(FREE_MARGIN),
         "FILL_LINEAR": FILL_MODES["linear"], "FILL_BACKGROUND": FILL_MODES["background"],
         "SAME_SURFACE": float(SAME_SURFACE), "STRETCH_MAX": STRETCH_MAX, "RESAMPLE_SAME_SURFACE": float(RESAMPLE_SAME_SURFACE),
     }
