@@ -25,10 +25,10 @@ layout(std430, binding = FAR_ROWS_BUFFER) buffer FarRows {
 
 #if EMPTYROWS_STEP == EMPTYROWS_SIZE
 layout(std430, binding = FAR_DISPATCH_BUFFER) writeonly buffer FarDispatch { uvec4 far_dispatch; };   // x, y, z
+#include "common_list_dispatch.glsl"
 
 void main() {
-    uint y = min(listed, uint(MAX_GROUPS));
-    far_dispatch = uvec4(1u, y, y == 0u ? 0u : (listed + y - 1u) / y, 0u);
+    far_dispatch = uvec4(in_rows(listed), 0u);
 }
 #else
 void main() {

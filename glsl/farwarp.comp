@@ -14,6 +14,8 @@ layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 #include "common_gbuffer.glsl"
 #include "common_camera.glsl"
 #include "common_keys.glsl"
+// a workgroup per listed row, sized by emptyrows.comp
+#include "common_list_dispatch.glsl"
 
 uniform sampler2DArray ref_depth;
 layout(r32ui, binding = KEY_IMAGE) uniform coherent uimage2DArray dense_keys;
@@ -50,7 +52,7 @@ float shift_factor(float z) {   // FREE_INF (nothing drawn) moves as if infinite
 }
 
 void main() {
-    uint entry = gl_WorkGroupID.z * gl_NumWorkGroups.y + gl_WorkGroupID.y;
+    uint entry = list_workgroup();
     if (entry >= listed) return;   // the whole workgroup
     int lid = int(gl_LocalInvocationID.x);
     uint row = row_list[entry];

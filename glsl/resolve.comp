@@ -17,18 +17,13 @@
 // colour.
 layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 
+#include "common_list_dispatch.glsl"
 #if RESOLVE_STEP == RESOLVE_SIZE
 // dispatch: x, y, z = workgroups of the trace, w = pixels listed (may pass the capacity)
 layout(std430, binding = TRACE_LIST_BUFFER) buffer TraceList { uvec4 dispatch; };
 // the workgroups of holefill.comp's HOLEFILL_OVERFLOW pass (OVERFLOW_GROUPS of them, one
 // invocation per row), none where everything listed was traced
 layout(std430, binding = OVERFLOW_DISPATCH_BUFFER) writeonly buffer OverflowDispatch { uvec4 overflow_dispatch; };
-
-// ``groups`` workgroups in rows of at most MAX_GROUPS (common_list_dispatch.glsl)
-uvec3 in_rows(uint groups) {
-    uint x = min(groups, uint(MAX_GROUPS));
-    return uvec3(x, x == 0u ? 1u : (groups + x - 1u) / x, 1u);
-}
 
 void main() {
     dispatch.xyz = in_rows((min(dispatch.w, uint(TRACE_CAPACITY)) + uint(RESOLVE_WG) - 1u) / uint(RESOLVE_WG));
@@ -43,7 +38,6 @@ void main() {
 #include "common_bvh.glsl"
 #include "common_materials.glsl"
 #include "common_hit_surface.glsl"
-#include "common_list_dispatch.glsl"
 
 layout(r32ui, binding = KEY_IMAGE) uniform coherent uimage2DArray dense_keys;
 layout(r32ui, binding = LINK_IMAGE) uniform coherent uimage2DArray dense_links;

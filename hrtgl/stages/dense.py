@@ -127,7 +127,7 @@ class DenseViews:
             self.emptyrows = programs.compute("emptyrows.comp", defines(**dict(extra, WG_X=EMPTYROWS_WG)))
             self.farsize = programs.compute("emptyrows.comp", defines(**dict(extra, WG_X=1,
                                                                            EMPTYROWS_STEP=EMPTYROWS_STEPS["size"])))
-            self.far_dispatch = ctx.buffer(np.array([1, 0, 0, 0], np.uint32).tobytes())
+            self.far_dispatch = ctx.buffer(np.array([0, 1, 1, 0], np.uint32).tobytes())
             self.farwarp = programs.compute("farwarp.comp", defines(**dict(extra, WG_X=FARWARP_WG, WG_Y=1)))
             self.far_rows = ctx.buffer(reserve=4 * (1 + (3 + math.ceil(w / 32)) * self.views * h))
         self.trace_list = trace_list

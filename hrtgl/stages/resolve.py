@@ -62,7 +62,8 @@ class TraceList:
     def __init__(self, ctx, capacity: int):
         self.capacity = int(capacity)
         self.buffer = ctx.buffer(reserve=LIST_HEADER + 8 * self.capacity)
-        # the overflow pass's indirect dispatch (resolve.comp writes it; DenseViews.fill_overflow)
+        # the overflow pass's indirect dispatch (resolve.comp's size step writes it every
+        # frame before DenseViews.fill_overflow reads it)
         self.overflow_dispatch = ctx.buffer(np.array([0, 1, 1, 0], np.uint32).tobytes())
         self.shown = None   # a ShownSamples: list only the pixels the panel shows (None: all)
 
@@ -71,7 +72,6 @@ class TraceList:
 
     def reset(self) -> None:
         self.buffer.write(np.array([0, 1, 1, 0], np.uint32).tobytes(), offset=0)
-        self.overflow_dispatch.write(np.array([0, 1, 1, 0], np.uint32).tobytes())
 
     def bind(self, prog) -> None:
         """For ``prog`` (one that lists pixels: edges.comp; resolve.comp reads the list)."""
