@@ -1,9 +1,17 @@
 // The list of the dense pixels the panel shows (stages/shown.py: shown.comp writes it,
 // edges.comp and shade_list.comp run over it): after the count, one uint per pixel,
-// (v * H + y) * W + x for views of ``size``.
+// (v * H + y) * W + x for views of ``size``, each view row's pixels together and in order.
+// And, per frame, the surface blocks: the blocks of SURFACE_BLOCK consecutive entries of
+// that list in which some pixel will show a surface. edges.comp flags them (a uint per
+// block, cleared before), shade_list.comp lists the flagged ones (SHADE_LIST_COMPACT),
+// sizes its dispatch over them (SHADE_LIST_SIZE: block_dispatch's workgroups x, y, z; its
+// w: the blocks listed) and shades them alone, the colour array holding the background
+// elsewhere (SHADE_LIST_BLOCKS).
 #include "common_list_dispatch.glsl"
 
 layout(std430, binding = SHOWN_LIST_BUFFER) buffer ShownList { uint shown_count; uint shown_entries[]; };
+layout(std430, binding = SURFACE_BLOCKS_BUFFER) buffer SurfaceBlocks { uvec4 block_dispatch; uint surface_blocks[]; };
+layout(std430, binding = SURFACE_FLAGS_BUFFER) buffer SurfaceFlags { uint surface_flags[]; };
 
 uint shown_entry(ivec3 g, ivec2 size) {
     return (uint(g.z) * uint(size.y) + uint(g.y)) * uint(size.x) + uint(g.x);

@@ -23,7 +23,10 @@
 // shown list (EDGES_OVER == EDGES_SHOWN: shown.comp's (v * H + y) * W + x; the pixels the
 // panel never shows would be passed over when listed, so their tests are skipped, and
 // llvmpipe saves only what a pass never runs); it reads the keys as the hole fill left
-// them (listing writes nothing into the dense views).
+// them (listing writes nothing into the dense views). Over the shown list, it also flags
+// the surface blocks (SURFACE_BLOCK entries, common_shown_list.glsl) where one of its
+// pixels will show a surface (a reached one, or one it lists for the trace): the two-pass
+// shading shades those blocks alone.
 layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 
 #include "common_camera.glsl"
@@ -73,8 +76,7 @@ bool step_to(uint key, uint neighbour) {
 
 // Does pixel g need tracing? (one call of list_for_trace, below: each call is inlined,
 // and llvmpipe runs every copy in every lane)
-bool needs_trace(ivec3 g) {
-    uint key = imageLoad(dense_keys, g).r;
+bool needs_trace(ivec3 g, uint key) {
     uint link = imageLoad(dense_links, g).r;
     // a hole (holefill.comp leaves it EMPTY_KEY): no reference sample stands for it
     if (key == EMPTY_KEY) return true;
@@ -135,14 +137,21 @@ bool needs_trace(ivec3 g) {
     return edge;
 }
 
-void main() {
 #if EDGES_OVER == EDGES_SHOWN
+void main() {
     uint i = list_invocation();
     if (i >= shown_count) return;
     ivec3 g = shown_pixel(shown_entries[i], ivec2(VIEW_W, VIEW_H));
+    uint key = imageLoad(dense_keys, g).r;
+    bool trace = needs_trace(g, key);
+    if (trace) list_for_trace(g.x, g.y, g.z);
+    // what the trace finds, or a reached surface, shows here (the rest shows the background)
+    if (trace || key_depth(key) != DEPTH_MAX) surface_flags[i / uint(SURFACE_BLOCK)] = 1u;
+}
 #else
+void main() {
     ivec3 g = ivec3(gl_GlobalInvocationID);
     if (g.x >= VIEW_W) return;
-#endif
-    if (needs_trace(g)) list_for_trace(g.x, g.y, g.z);
+    if (needs_trace(g, imageLoad(dense_keys, g).r)) list_for_trace(g.x, g.y, g.z);
 }
+#endif

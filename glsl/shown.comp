@@ -3,9 +3,11 @@
 // SHOWN_MARK, one invocation per panel pixel, marks the view pixel each of its three
 // subpixels takes its channel from (common_interleave.glsl, the functions the panel
 // passes use) in an r8ui array of the dense views' size cleared to 0; SHOWN_PASS ==
-// SHOWN_LIST, one invocation per dense pixel, lists the marked ones, (v * H + y) * W + x,
-// with an atomic counter. A panel frame traces only marked pixels (common_trace_list.glsl)
-// and, two-pass, shades only listed ones (shade_list.comp).
+// SHOWN_LIST, one invocation per dense view row, lists the row's marked pixels,
+// (v * H + y) * W + x, in order, at a place an atomic counter gives the row (so that a
+// run of entries is a run of neighbouring pixels: shade_list.comp's surface blocks). A
+// panel frame traces only marked pixels (common_trace_list.glsl) and, two-pass, shades
+// only listed ones (shade_list.comp).
 layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 
 uniform ivec2 view_size;
@@ -29,11 +31,15 @@ layout(r8ui, binding = SHOWN_IMAGE) uniform readonly uimage2DArray shown;
 #include "common_shown_list.glsl"
 
 void main() {
-    ivec3 g = ivec3(gl_GlobalInvocationID);
-    if (g.x >= view_size.x) return;
-    if (imageLoad(shown, g).r != 0u) {
-        uint slot = atomicAdd(shown_count, 1u);
-        shown_entries[slot] = shown_entry(g, view_size);
+    uint row = list_invocation();
+    int layers = imageSize(shown).z;
+    if (row >= uint(view_size.y * layers)) return;
+    ivec3 g = ivec3(0, int(row % uint(view_size.y)), int(row / uint(view_size.y)));
+    uint marked = 0u;
+    for (g.x = 0; g.x < view_size.x; ++g.x) marked += imageLoad(shown, g).r;
+    uint slot = atomicAdd(shown_count, marked);
+    for (g.x = 0; g.x < view_size.x; ++g.x) {
+        if (imageLoad(shown, g).r != 0u) shown_entries[slot++] = shown_entry(g, view_size);
     }
 }
 #endif

@@ -31,6 +31,7 @@ GL_NEGATIVE_ONE_TO_ONE = 0x935E
 GL_RED_INTEGER = 0x8D94
 GL_RGBA_INTEGER = 0x8D99
 GL_UNSIGNED_INT = 0x1405
+GL_RGBA = 0x1908
 
 _lib = None
 
@@ -106,6 +107,13 @@ def clear_texture_u32(glo: int, value: int, components: int = 1) -> None:
     data = (ctypes.c_uint * 4)(value, value, value, value)
     fmt = GL_RED_INTEGER if components == 1 else GL_RGBA_INTEGER
     _gl().glClearTexImage(glo, 0, fmt, GL_UNSIGNED_INT, ctypes.cast(data, ctypes.c_void_p))
+
+
+def clear_texture_rgba(glo: int, rgba) -> None:
+    """Fill every layer of a colour texture (array) with the float colour ``rgba``
+    (converted to the texture's format as an image store of it would be)."""
+    data = (ctypes.c_float * 4)(*rgba)
+    _gl().glClearTexImage(glo, 0, GL_RGBA, GL_FLOAT, ctypes.cast(data, ctypes.c_void_p))
 
 
 GL_DEPTH = 0x1801

@@ -182,6 +182,39 @@ def test_a_panel_frame_traces_only_what_the_panel_shows(ctx, small_display, knot
         assert shown.dense_stats()["traced"] == traced_every
 
 
+def test_a_two_pass_panel_frame_shades_only_the_blocks_that_show_a_surface(ctx, small_display, knot):
+    """With --resolve trace, edges.comp flags the blocks of SURFACE_BLOCK shown-list entries
+    where a pixel shows a surface or is traced; the two-pass shading shades those alone into
+    a colour array cleared to the background. Every block holding a shown surface pixel is
+    listed, some blocks are not, and the panel is the fused pass's, bit for bit, also with a
+    background whose channels lie half-way between two 8-bit levels (the clear must round
+    like the shader's store). The shown list holds each view row's pixels in order."""
+    import dataclasses
+    from hrtgl.stages.common import SURFACE_BLOCK
+    scene = dataclasses.replace(knot, background=(12.5 / 255, 100.5 / 255, 200.5 / 255))
+    kw = dict(ctx=ctx, views=8, view_size=(256, 192), resolve="trace")
+    with Renderer(scene, small_display, panel_pass="two-pass", **kw) as two, \
+            Renderer(scene, small_display, panel_pass="fused", **kw) as fused:
+        panel = two.panel(0)
+        assert np.array_equal(panel, fused.panel(0))
+        impl = two.method_impl("hrt")
+        samples, dense = impl.shown_samples(), impl.dense()
+        entries = np.frombuffer(samples.list.read(), np.uint32)[1:1 + samples.count].astype(np.int64)
+        listed = samples.surface_blocks()
+        keys = dense.read_keys()[:, ::-1].ravel()          # rows bottom-up, like the entries
+    w, h = 256, 192
+    rows = entries // w
+    assert np.all((np.diff(rows) != 0) | (np.diff(entries) > 0))   # in order along each row
+    assert np.array_equal(np.sort(entries), np.unique(entries))
+    layout = dense.layout
+    surface = (keys[entries] >> (layout.ref_bits + layout.x_bits)) != layout.depth_max
+    need = np.unique(np.flatnonzero(surface) // SURFACE_BLOCK)
+    blocks = -(-samples.count // SURFACE_BLOCK)
+    assert np.isin(need, listed).all()
+    assert len(np.unique(listed)) == len(listed) and listed.max() < blocks
+    assert 0 < len(listed) < 0.95 * blocks, (len(listed), blocks)
+
+
 def test_list_dispatches_split_into_rows_give_the_same_frame(ctx, small_display, knot, monkeypatch):
     """GL guarantees only 65535 workgroups along a dispatch's x, fewer than a large trace
     list or shown list needs: the trace (sized on the GPU by resolve.comp's RESOLVE_SIZE

@@ -147,16 +147,17 @@ class Method:
             inter.render(framebuffer, f.panel_map, colors, f.rig.views, f.rig.view_size)
 
     def render_dense_panel(self, framebuffer, passes, fused_stage: str, shade_stage: str, *inputs,
-                           shown=None) -> None:
+                           shown=None, surface_blocks: bool = False) -> None:
         """The panel of a method that reads dense views through ``passes`` (a
         stages.shade.DenseViewPasses): fused (one pass, timed as ``fused_stage``) or
         two-pass (``shade_stage`` into a colour array, then 'interleave'), as the
         panel pass asked says for this rig. ``shown`` (a stages.shown.ShownSamples): two-pass
-        shades only the pixels the panel shows."""
+        shades only the pixels the panel shows (``surface_blocks``: only its blocks that
+        show a surface this frame, DenseViewPasses.shade_colors)."""
         f = self.inputs
         if panel_path(type(self), f.panel_pass, f.rig, f.panel_map.display, f.shown_only) == "two-pass":
             with f.timer.stage(shade_stage):
-                colors = passes.shade_colors(f.scene, f.cams, *inputs, shown=shown)
+                colors = passes.shade_colors(f.scene, f.cams, *inputs, shown=shown, surface_blocks=surface_blocks)
             self.interleave(framebuffer, colors)
         else:
             with f.timer.stage(fused_stage):

@@ -125,9 +125,11 @@ class HRT(Method):
 
     def render_panel(self, framebuffer):
         f = self.inputs
+        # a panel frame's edges.comp ran over the shown list and listed its surface blocks
         self.render_dense_panel(framebuffer, self.shading(), "shade_interleave", "shade",
                                 f.view_buffer, self.gbuffers(), self.dense(), f.geometry.material_buffer,
-                                shown=self.shown_samples() if f.shown_only else None)
+                                shown=self.shown_samples() if f.shown_only else None,
+                                surface_blocks=f.shown_only and f.resolve == "trace")
 
     def views(self):
         f = self.inputs

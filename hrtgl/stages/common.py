@@ -32,6 +32,8 @@ SLOT_UV_BUFFER = 17
 SHOWN_LIST_BUFFER = 18   # stages/shown.py: the dense pixels the panel shows
 OVERFLOW_DISPATCH_BUFFER = 19   # resolve.comp -> holefill.comp HOLEFILL_OVERFLOW: its workgroups, 0 when nothing overflowed
 FAR_DISPATCH_BUFFER = 20   # emptyrows.comp -> farwarp.comp: its workgroups, one per listed row
+SURFACE_BLOCKS_BUFFER = 21   # shade_list.comp: the blocks of the shown list that show a surface ...
+SURFACE_FLAGS_BUFFER = 22    # ... as edges.comp flags them, a uint per block
 # image units
 KEY_IMAGE = 0
 LINK_IMAGE = 1
@@ -57,6 +59,10 @@ HOLEFILL_PASSES = {"rows": 0, "overflow": 1}   # holefill.comp's HOLEFILL_PASS v
 RESOLVE_STEPS = {"size": 0, "rays": 1}   # resolve.comp's RESOLVE_STEP values: size the dispatch, trace
 EMPTYROWS_STEPS = {"mark": 0, "size": 1}   # emptyrows.comp's EMPTYROWS_STEP values: list the rows, size farwarp.comp's dispatch
 EDGES_OVERS = {"all": 0, "shown": 1}     # edges.comp's EDGES_OVER values: every dense pixel, the shown list
+# shade_list.comp's SHADE_LIST_STEP values: every shown pixel; list the flagged surface blocks;
+# size the dispatch over them; the pixels of the surface blocks alone
+SHADE_LIST_STEPS = {"shown": 0, "compact": 1, "size": 2, "blocks": 3}
+SURFACE_BLOCK = 64   # shown-list entries per surface block (shade_list.comp: a workgroup each)
 HOLEFILL_WG = 64
 BOUNDS_BLOCK = 16  # reference columns per block minimum of the free-space test
 FREE_INF = 3.0e38  # the view depth the free-space test gives "nothing drawn"
@@ -89,6 +95,10 @@ def defines(**extra) -> dict:
         "TRACE_LIST_BUFFER": TRACE_LIST_BUFFER, "SLOT_MATERIAL_BUFFER": SLOT_MATERIAL_BUFFER, "SLOT_UV_BUFFER": SLOT_UV_BUFFER,
         "ATTRIBUTE_IMAGE": ATTRIBUTE_IMAGE, "RESOLVE_FILL": RESOLVE_MODES["fill"], "RESOLVE_TRACE": RESOLVE_MODES["trace"], "KEY_IMAGE": KEY_IMAGE, "LINK_IMAGE": LINK_IMAGE,
         "UNIT_SHOWN": UNIT_SHOWN, "SHOWN_LIST_BUFFER": SHOWN_LIST_BUFFER, "OVERFLOW_DISPATCH_BUFFER": OVERFLOW_DISPATCH_BUFFER, "FAR_DISPATCH_BUFFER": FAR_DISPATCH_BUFFER,
+        "SURFACE_BLOCKS_BUFFER": SURFACE_BLOCKS_BUFFER, "SURFACE_FLAGS_BUFFER": SURFACE_FLAGS_BUFFER,
+        "SURFACE_BLOCK": SURFACE_BLOCK, "SHADE_LIST_SHOWN": SHADE_LIST_STEPS["shown"],
+        "SHADE_LIST_COMPACT": SHADE_LIST_STEPS["compact"], "SHADE_LIST_SIZE": SHADE_LIST_STEPS["size"],
+        "SHADE_LIST_BLOCKS": SHADE_LIST_STEPS["blocks"], "SHADE_LIST_STEP": SHADE_LIST_STEPS["shown"],
         "EMPTYROWS_MARK": EMPTYROWS_STEPS["mark"], "EMPTYROWS_SIZE": EMPTYROWS_STEPS["size"], "EMPTYROWS_STEP": EMPTYROWS_STEPS["mark"], "COLOR_IMAGE": COLOR_IMAGE,
         "SHOWN_IMAGE": SHOWN_IMAGE, "SHOWN_MARK": SHOWN_PASSES["mark"], "SHOWN_LIST": SHOWN_PASSES["list"],
         "HOLEFILL_ROWS": HOLEFILL_PASSES["rows"], "HOLEFILL_OVERFLOW": HOLEFILL_PASSES["overflow"],

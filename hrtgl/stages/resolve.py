@@ -118,7 +118,8 @@ class TraceResolve:
 
     def list_edges(self, gbuffers, dense, cams) -> None:
         """edges.comp: list the holes the hole fill left empty and the silhouette pixels;
-        where the dense stage's trace list takes only shown pixels, over the shown list."""
+        where the dense stage's trace list takes only shown pixels, over the shown list,
+        and there it flags the shown list's surface blocks too (stages/shown.py)."""
         w, h = cams.rig.view_size
         shown = dense.trace_list.shown
         prog = self.edges if shown is None else self.edges_shown
@@ -133,6 +134,7 @@ class TraceResolve:
         if shown is None:
             prog.run(math.ceil(w / EDGES_WG), h, cams.rig.views)
             return
+        shown.reset_blocks()
         shown.bind_list()
         run_over_list(prog, shown.count, EDGES_WG)
 

@@ -24,8 +24,9 @@ import numpy as np
 
 from .. import gl
 from ..errors import HrtglError
-from .common import (COLOR_IMAGE, MATERIAL_BUFFER, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_ATTRIBUTES, VIEW_BUFFER,
-                     barrier, defines, read_layers, run_over_list, set_camera, set_lights, set_uniform)
+from .common import (COLOR_IMAGE, MATERIAL_BUFFER, SHADE_LIST_STEPS, SURFACE_BLOCK, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS,
+                     UNIT_REF_ATTRIBUTES, VIEW_BUFFER, barrier, defines, read_layers, run_over_list, set_camera,
+                     set_lights, set_uniform)
 
 EVAL_CHUNK = 64  # views written per layered draw in the evaluation path
 SHADE_LIST_WG = 64
@@ -73,9 +74,17 @@ class DenseViewPasses:
                  list_shader: str | None = None):
         self.ctx = ctx
         self.programs = programs
-        # a compute pass that shades listed pixels alone (the two-pass path of a panel frame)
-        self.list_prog = (programs.compute(list_shader, defines(WG_X=SHADE_LIST_WG, **extra_defines))
-                          if list_shader else None)
+        # a compute pass that shades listed pixels alone (the two-pass path of a panel frame):
+        # every shown one, or those of the surface blocks (and the step sizing that dispatch)
+        self.list_prog = self.blocks_prog = self.blocks_size_prog = self.compact_prog = None
+        if list_shader:
+            self.list_prog = programs.compute(list_shader, defines(WG_X=SHADE_LIST_WG, **extra_defines))
+            self.compact_prog = programs.compute(list_shader, defines(
+                WG_X=SHADE_LIST_WG, SHADE_LIST_STEP=SHADE_LIST_STEPS["compact"], **extra_defines))
+            self.blocks_prog = programs.compute(list_shader, defines(
+                WG_X=SURFACE_BLOCK, SHADE_LIST_STEP=SHADE_LIST_STEPS["blocks"], **extra_defines))
+            self.blocks_size_prog = programs.compute(list_shader, defines(
+                WG_X=1, SHADE_LIST_STEP=SHADE_LIST_STEPS["size"], **extra_defines))
         self.panel_prog = programs.get(defines(**extra_defines), vertex_shader="fullscreen.vert",
                                        fragment_shader=panel_shader)
         self.views_prog = programs.get(defines(**extra_defines), vertex_shader="fullscreen.vert",
@@ -101,12 +110,13 @@ class DenseViewPasses:
         panel_map.bind(self.panel_prog, cams.rig.views)
         self.panel_vao.render(vertices=3)
 
-    def shade_colors(self, scene, cams, *inputs, shown=None):
+    def shade_colors(self, scene, cams, *inputs, shown=None, surface_blocks: bool = False):
         """Every pixel of every view shaded once into an RGBA8 texture array of N layers
         (the two-pass path's first pass; kept, and reallocated when N or W x H change).
         ``shown`` (a stages.shown.ShownSamples, where the passes have a list shader): only
         the pixels the panel shows, the others left as they were (the interleave never
-        reads them)."""
+        reads them). ``surface_blocks``: this frame's edges.comp listed the shown list's
+        surface blocks; only those are shaded, into an array cleared to the background."""
         w, h = cams.rig.view_size
         n = cams.rig.views
         if self.colors is None or self.colors.size != (w, h, n):
@@ -115,10 +125,20 @@ class DenseViewPasses:
             self.colors.filter = (0x2600, 0x2600)  # GL_NEAREST
             self._colors_target = gl.LayeredTarget(self.ctx, (w, h), n, [self.colors], depth=False)
         if shown is not None and self.list_prog is not None:
-            self._prepare(self.list_prog, scene, cams, *inputs)
             shown.bind_list()
             self.colors.bind_to_image(COLOR_IMAGE, read=False, write=True)
-            run_over_list(self.list_prog, shown.count, SHADE_LIST_WG)
+            if surface_blocks:
+                # every pixel outside the blocks shows the background (edges.comp)
+                gl.clear_texture_rgba(self.colors.glo, (*(float(c) for c in scene.background), 1.0))
+                run_over_list(self.compact_prog, shown.block_count, SHADE_LIST_WG)
+                barrier(self.ctx, "storage")
+                self.blocks_size_prog.run(1, 1, 1)
+                barrier(self.ctx, "command", "storage")
+                self._prepare(self.blocks_prog, scene, cams, *inputs)
+                self.blocks_prog.run_indirect(shown.blocks)
+            else:
+                self._prepare(self.list_prog, scene, cams, *inputs)
+                run_over_list(self.list_prog, shown.count, SHADE_LIST_WG)
             barrier(self.ctx, "image", "texture")
             gl.unbind_image(COLOR_IMAGE)
             return self.colors
@@ -163,8 +183,9 @@ class DenseViewPasses:
         self.views_vao.release()
         self.programs.put(self.panel_prog)
         self.programs.put(self.views_prog)
-        if self.list_prog is not None:
-            self.programs.put(self.list_prog)
+        for prog in (self.list_prog, self.compact_prog, self.blocks_prog, self.blocks_size_prog):
+            if prog is not None:
+                self.programs.put(prog)
         self.panel_vao = self.views_vao = None
 
 

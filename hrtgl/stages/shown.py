@@ -5,7 +5,9 @@ a list of those pixels.
 A panel frame traces only the shown pixels (glsl/common_trace_list.glsl) and, on the
 two-pass path, shades only the listed ones (glsl/shade_list.comp): the other pixels are
 never read by the panel passes, so the panel is the same, bit for bit
-(tests/test_resolve.py). The evaluation path (Renderer.views) traces and shades every
+(tests/test_resolve.py). With --resolve trace it shades fewer still: edges.comp, which
+runs over the list, also lists the blocks of SURFACE_BLOCK entries that will show a
+surface, and only those are shaded (the colour array is cleared to the background). The evaluation path (Renderer.views) traces and shades every
 pixel. On the seed's rig (100 views of 1024x768 on the 8K panel) the panel shows 56 % of
 the dense samples, at 200 views 28 %; where each view pixel covers several subpixels of its
 view (100 views of 512x384 there) it shows all of them, and nothing is saved.
@@ -18,10 +20,12 @@ import math
 import numpy as np
 
 from .. import gl
-from .common import SHOWN_IMAGE, SHOWN_LIST_BUFFER, SHOWN_PASSES, barrier, defines, set_uniform
+from .common import (SHOWN_IMAGE, SHOWN_LIST_BUFFER, SHOWN_PASSES, SURFACE_BLOCK, SURFACE_BLOCKS_BUFFER, SURFACE_FLAGS_BUFFER, barrier,
+                     defines, run_over_list, set_uniform)
 
 SHOWN_WG = 64
 LIST_HEADER = 4   # uint: pixels listed
+BLOCKS_HEADER = 16   # uvec4: shade_list.comp's workgroups x, y, z over the surface blocks, blocks listed
 SHARE_ROWS = 32          # view rows the estimate samples ...
 SHARE_COLUMNS = 256      # ... and at most this many view columns of each, from the left ...
 SHARE_ELEMENTS = 1 << 18  # ... fewer where their subpixels would pass this many (small views)
@@ -89,10 +93,16 @@ class ShownSamples:
             barrier(ctx, "image")
             self.texture.bind_to_image(SHOWN_IMAGE, read=True, write=False)
             self.list.bind_to_storage_buffer(SHOWN_LIST_BUFFER)
-            listing.run(math.ceil(w / SHOWN_WG), h, self.views)
+            run_over_list(listing, h * self.views, SHOWN_WG)   # one invocation per view row
             barrier(ctx, "storage", "texture", "buffer")
             gl.unbind_image(SHOWN_IMAGE)
             self.count = int(np.frombuffer(self.list.read(size=LIST_HEADER), np.uint32)[0])
+            # per frame, the blocks of SURFACE_BLOCK entries that show a surface (edges.comp
+            # flags them, shade_list.comp lists the flagged ones)
+            self.block_count = math.ceil(self.count / SURFACE_BLOCK)
+            self.blocks = ctx.buffer(reserve=BLOCKS_HEADER + 4 * max(1, self.block_count))
+            self.flags = ctx.buffer(reserve=4 * max(1, self.block_count))
+            self.reset_blocks()
         finally:
             programs.put(mark)
             programs.put(listing)
@@ -102,6 +112,20 @@ class ShownSamples:
 
     def bind_list(self) -> None:
         self.list.bind_to_storage_buffer(SHOWN_LIST_BUFFER)
+        self.blocks.bind_to_storage_buffer(SURFACE_BLOCKS_BUFFER)
+        self.flags.bind_to_storage_buffer(SURFACE_FLAGS_BUFFER)
+
+    def reset_blocks(self) -> None:
+        """No surface block flagged or listed (before edges.comp flags a frame's)."""
+        self.flags.clear()
+        self.blocks.write(np.array([0, 1, 1, 0], np.uint32).tobytes(), offset=0)
+
+    def surface_blocks(self) -> np.ndarray:
+        """The surface blocks listed this frame (tests), sorted."""
+        n = int(np.frombuffer(self.blocks.read(size=BLOCKS_HEADER), np.uint32)[3])
+        if n == 0:
+            return np.zeros(0, np.uint32)
+        return np.sort(np.frombuffer(self.blocks.read(size=4 * n, offset=BLOCKS_HEADER), np.uint32))
 
     def read(self) -> np.ndarray:
         """(N, H, W) bool, rows bottom-up (tests)."""
@@ -112,4 +136,6 @@ class ShownSamples:
         if self.texture is not None:
             self.texture.release()
             self.list.release()
-            self.texture = self.list = None
+            self.blocks.release()
+            self.flags.release()
+            self.texture = self.list = self.blocks = self.flags = None
