@@ -136,7 +136,12 @@ def run_over_list(prog, count: int, wg: int) -> None:
     """Dispatch ``prog`` (local size ``wg``) with one invocation per entry of a list of
     ``count``: in rows of at most MAX_GROUPS workgroups, which the shader numbers with
     common_list_dispatch.glsl's list_invocation() (shade_list.comp, edges.comp)."""
-    groups = math.ceil(count / wg)
+    run_groups(prog, math.ceil(count / wg))
+
+
+def run_groups(prog, groups: int) -> None:
+    """Dispatch ``groups`` workgroups of ``prog`` in rows of at most MAX_GROUPS (none for 0),
+    as common_list_dispatch.glsl's in_rows sizes an indirect dispatch."""
     gx = min(groups, MAX_GROUPS)
     if groups:
         prog.run(gx, math.ceil(groups / gx), 1)

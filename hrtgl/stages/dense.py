@@ -20,7 +20,7 @@ from .. import gl
 from ..cameras import warp_spans
 from ..errors import HrtglError
 from .common import (RESOLVE_MODES, BOUNDS_BLOCK, BOUNDS_BUFFER, CRACK_SURFACE, EMPTYROWS_STEPS, FAR_DISPATCH_BUFFER, FILL_MODES, FREE_SPACE_RANKS, HOLEFILL_PASSES, HOLEFILL_WG, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, REF_OF_RANK_BUFFER, REPROJECT_WG,
-                     STATS_BUFFER, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_DEPTH, barrier, defines, run_over_list,
+                     STATS_BUFFER, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_DEPTH, barrier, defines, run_groups,
                      set_camera, set_uniform)
 
 EMPTY_KEY = 0xFFFFFFFF
@@ -80,6 +80,12 @@ def key_layout(width: int, refs: int, near: float, far: float) -> KeyLayout:
             f"near {near:g} / far {far:g} need {need}: use fewer references, a narrower view or a "
             "smaller far/near ratio")
     return KeyLayout(x_bits, ref_bits, depth_bits)
+
+
+def holefill_groups(views: int, view_size) -> int:
+    """Workgroups of holefill.comp's passes (rows and overflow): an invocation per dense
+    view row, HOLEFILL_WG a workgroup (resolve.comp sizes the overflow pass with it)."""
+    return math.ceil(views * view_size[1] / HOLEFILL_WG)
 
 
 def same_surface_bins(layout: KeyLayout, near: float, far: float, rel: float) -> int:
@@ -221,7 +227,7 @@ class DenseViews:
             self.links.bind_to_image(LINK_IMAGE, read=True, write=True)
             self.stats_buffer.bind_to_storage_buffer(STATS_BUFFER)
             self.ref_of_rank_buffer.bind_to_storage_buffer(REF_OF_RANK_BUFFER)
-            run_over_list(self.holefill, h * self.views, HOLEFILL_WG)   # one invocation per row
+            run_groups(self.holefill, holefill_groups(self.views, self.size))
             barrier(self.ctx, "texture", "buffer")
 
     def fill_overflow(self) -> None:

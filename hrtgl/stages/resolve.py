@@ -24,9 +24,9 @@ import math
 import numpy as np
 
 from ..rig import MAX_TEXTURE_BYTES, MAX_VIEWS
-from .dense import same_surface_bins
+from .dense import holefill_groups, same_surface_bins
 from .gbuffer import BYTES_PER_TEXEL
-from .common import (ATTRIBUTE_IMAGE, CRACK_SURFACE, EDGES_OVERS, HOLEFILL_WG, KEY_IMAGE, LINK_IMAGE, OVERFLOW_DISPATCH_BUFFER, RESOLVE_STEPS, RESOLVE_WG,
+from .common import (ATTRIBUTE_IMAGE, CRACK_SURFACE, EDGES_OVERS, KEY_IMAGE, LINK_IMAGE, OVERFLOW_DISPATCH_BUFFER, RESOLVE_STEPS, RESOLVE_WG,
                      SAME_SURFACE, TRACE_LIST_BUFFER, UNIT_REF_ATTRIBUTES, UNIT_SHOWN, barrier, defines,
                      run_over_list, set_camera, set_uniform)
 
@@ -102,7 +102,7 @@ class TraceResolve:
         refs = cams.rig.refs
         w, h = cams.rig.view_size
         trace = dict(N_REFS=refs, WG_X=RESOLVE_WG, **bvh.defines(), **layout.defines(), **trace_list.defines(),
-                     OVERFLOW_GROUPS=math.ceil(h * cams.rig.views / HOLEFILL_WG))
+                     OVERFLOW_GROUPS=holefill_groups(cams.rig.views, cams.rig.view_size))
         self.prog = programs.compute("resolve.comp", defines(**dict(trace, RESOLVE_STEP=RESOLVE_STEPS["rays"])))
         self.size_prog = programs.compute("resolve.comp", defines(**dict(trace, WG_X=1, RESOLVE_STEP=RESOLVE_STEPS["size"])))
         near, far = cams.camera.near, cams.camera.far
