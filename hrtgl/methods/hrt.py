@@ -125,11 +125,12 @@ class HRT(Method):
 
     def render_panel(self, framebuffer):
         f = self.inputs
-        # a panel frame's edges.comp ran over the shown list and listed its surface blocks
+        dense = self.dense()
+        # this frame's edges.comp ran over the shown list (prepare), so it flagged the surface blocks
+        blocks = dense.trace_list is not None and dense.trace_list.shown is not None
         self.render_dense_panel(framebuffer, self.shading(), "shade_interleave", "shade",
-                                f.view_buffer, self.gbuffers(), self.dense(), f.geometry.material_buffer,
-                                shown=self.shown_samples() if f.shown_only else None,
-                                surface_blocks=f.shown_only and f.resolve == "trace")
+                                f.view_buffer, self.gbuffers(), dense, f.geometry.material_buffer,
+                                shown=self.shown_samples() if f.shown_only else None, surface_blocks=blocks)
 
     def views(self):
         f = self.inputs
