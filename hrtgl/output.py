@@ -63,6 +63,22 @@ def _mkstemp_beside(path: Path) -> tuple[int, str]:
         raise HrtglError(f"{path}: cannot write: {exc.strerror or exc}") from None
 
 
+def replace_block(path: Path, begin: str, end: str, text: str) -> None:
+    """Replace what lies between the marker lines ``begin`` and ``end`` in the file at
+    ``path`` (a README's generated block) with ``text``, atomically."""
+    from .errors import HrtglError
+    path = Path(path)
+    try:
+        doc = path.read_text()
+    except OSError as exc:
+        raise HrtglError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    a = doc.find(begin)
+    b = doc.find(end, a + len(begin)) if a >= 0 else -1
+    if a < 0 or b < 0:
+        raise HrtglError(f"{path}: no '{begin}' ... '{end}' block to fill")
+    atomic_write_bytes(path, (doc[:a + len(begin)] + "\n" + text + doc[b:]).encode())
+
+
 def atomic_write_bytes(path: Path, data: bytes) -> None:
     """Write ``data`` to ``path`` so that readers see the old file or the whole new one."""
     path = Path(path)

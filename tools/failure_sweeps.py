@@ -33,7 +33,8 @@ import numpy as np  # noqa: E402
 from hrtgl import sweeps  # noqa: E402
 from hrtgl.commands.common import cpu_count, git_commit, view_size  # noqa: E402
 from hrtgl.context import create_context, renderer_string  # noqa: E402
-from hrtgl.output import atomic_write_bytes, write_json  # noqa: E402
+from hrtgl.errors import HrtglError  # noqa: E402
+from hrtgl.output import atomic_write_bytes, replace_block, write_json  # noqa: E402
 from hrtgl.renderer import Renderer  # noqa: E402
 from hrtgl.scene import load_scene  # noqa: E402
 
@@ -92,12 +93,10 @@ def tables(rows: list[dict], flick: dict | None, meta: dict, args) -> str:
 
 
 def update_readme(readme: Path, text: str) -> None:
-    doc = readme.read_text()
-    if README_BEGIN not in doc or README_END not in doc:
-        raise SystemExit(f"failure_sweeps: {readme}: no '{README_BEGIN}' ... '{README_END}' block")
-    head, rest = doc.split(README_BEGIN, 1)
-    _, tail = rest.split(README_END, 1)
-    atomic_write_bytes(readme, (head + README_BEGIN + "\n" + text + README_END + tail).encode())
+    try:
+        replace_block(readme, README_BEGIN, README_END, text)
+    except HrtglError as exc:
+        raise SystemExit(f"failure_sweeps: {exc}") from None
     log(f"updated {readme}")
 
 

@@ -24,7 +24,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from hrtgl.commands.common import git_commit  # noqa: E402
-from hrtgl.output import atomic_write_bytes, write_json  # noqa: E402
+from hrtgl.output import atomic_write_bytes, replace_block, write_json  # noqa: E402
 
 SETTINGS = [(100, "1024x768"), (50, "1024x768"), (100, "512x384"), (24, "320x240")]
 EXIT_LINE = re.compile(r"player: (\d+) frames; frame time ([\d.]+) ms = ([\d.]+) fps")
@@ -103,10 +103,7 @@ def main(argv=None) -> int:
     atomic_write_bytes(args.out / "player-fps.md", text.encode())
     print(text)
     if args.readme is not None:
-        doc = args.readme.read_text()
-        head, rest = doc.split(README_BEGIN, 1)
-        _, tail = rest.split(README_END, 1)
-        atomic_write_bytes(args.readme, (head + README_BEGIN + "\n" + text + README_END + tail).encode())
+        replace_block(args.readme, README_BEGIN, README_END, text)   # (checked above)
         print(f"updated {args.readme}")
     return 0
 

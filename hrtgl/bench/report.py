@@ -6,7 +6,7 @@ import os
 from pathlib import Path
 
 from ..errors import HrtglError
-from ..output import atomic_write_bytes, write_json
+from ..output import atomic_write_bytes, replace_block, write_json
 from .charts import CHARTS, draw_charts
 from .plan import DENSE_STAGES, TABLE4_STAGES
 from .results import RESULTS, machine_line, summarize, sweep_records
@@ -131,12 +131,4 @@ def write_outputs(data: dict, out: Path, readme: Path | None = None) -> dict:
 
 def update_readme(readme: Path, block: str) -> None:
     """Replace the text between the bench markers in ``readme``."""
-    try:
-        text = readme.read_text()
-    except OSError as exc:
-        raise HrtglError(f"{readme}: cannot read: {exc.strerror or exc}") from None
-    a, b = text.find(README_BEGIN), text.find(README_END)
-    if a < 0 or b < a:
-        raise HrtglError(f"{readme}: no '{README_BEGIN}' ... '{README_END}' block to fill")
-    text = text[:a + len(README_BEGIN)] + "\n" + block + text[b:]
-    atomic_write_bytes(readme, text.encode())
+    replace_block(readme, README_BEGIN, README_END, block)

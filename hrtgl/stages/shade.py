@@ -115,7 +115,7 @@ class DenseViewPasses:
         (the two-pass path's first pass; kept, and reallocated when N or W x H change).
         ``shown`` (a stages.shown.ShownSamples, where the passes have a list shader): only
         the pixels the panel shows, the others left as they were (the interleave never
-        reads them). ``surface_blocks``: this frame's edges.comp listed the shown list's
+        reads them). ``surface_blocks``: this frame's edges.comp flagged the shown list's
         surface blocks; only those are shaded, into an array cleared to the background."""
         w, h = cams.rig.view_size
         n = cams.rig.views

@@ -6,9 +6,9 @@ A panel frame traces only the shown pixels (glsl/common_trace_list.glsl) and, on
 two-pass path, shades only the listed ones (glsl/shade_list.comp): the other pixels are
 never read by the panel passes, so the panel is the same, bit for bit
 (tests/test_resolve.py). With --resolve trace it shades fewer still: edges.comp, which
-runs over the list, also lists the blocks of SURFACE_BLOCK entries that will show a
-surface, and only those are shaded (the colour array is cleared to the background). The evaluation path (Renderer.views) traces and shades every
-pixel. On the seed's rig (100 views of 1024x768 on the 8K panel) the panel shows 56 % of
+runs over the list, also flags the blocks of SURFACE_BLOCK entries that will show a
+surface, and only those are shaded (the colour array is cleared to the background).
+The evaluation path (Renderer.views) traces and shades every pixel. On the seed's rig (100 views of 1024x768 on the 8K panel) the panel shows 56 % of
 the dense samples, at 200 views 28 %; where each view pixel covers several subpixels of its
 view (100 views of 512x384 there) it shows all of them, and nothing is saved.
 """
