@@ -42,6 +42,10 @@ float ref_z(int r, int col, int y) {
 
 float ray_d(int r, int v) { return (view_offset(v) - view_offset(ref_view[r])) * px_per_unit; }
 
+// The reference column of the ray's point at t (u_inf: the ray's column at infinity, in
+// target pixels). Nondecreasing in u_inf, so in the target pixel's x (free_row_spans).
+int ray_column(float u_inf, float D, float t) { return int(floor(u_inf + D * t + float(ref_guard))); }
+
 // Does reference r0 see the points of view v's pixel (x, y)'s ray with t in [t_from, t_to]
 // free? It walks them column by column from the far end, skipping blocks that lie wholly
 // behind the ray. At the first column it cannot see, [t_from, t_to] becomes what is left
@@ -65,8 +69,8 @@ bool ray_free_in(int r0, int v, int x, int y, inout float t_from, inout float t_
     // alone, lies beyond that.)
     float t_lo = max(z_lo >= FREE_INF ? 0.0 : zero_parallax / far_depth, t_from);
     if (t_lo > t_hi) return true;                           // all of [t_from, t_to] is free there
-    int c0 = int(floor(u_inf + D * t_lo + g));
-    int c1 = int(floor(u_inf + D * t_hi + g));
+    int c0 = ray_column(u_inf, D, t_lo);
+    int c1 = ray_column(u_inf, D, t_hi);
     // no surface in that stretch of the row: all of it is free (the walk would say so, block by block)
     int lo_c = min(c0, c1), hi_c = max(c0, c1);
     if (lo_c >= 0 && hi_c < ref_size.x
@@ -113,3 +117,42 @@ bool background_seen(int v, int x, int y) {
     }
     return false;
 }
+
+// The pixels of view v's row y that the nearer bracketing reference proves free without a
+// walk (ray_free_in's first tests, which read nothing of the pixel): those whose ray
+// stays inside its frame, x in [s.x, s.y], and meets its row only where nothing is
+// drawn, x <= s.z or x >= s.w. Both columns a ray's ends project to are nondecreasing
+// in x, so each bound is found by bisection; each is then moved FREE_ROW_MARGIN pixels
+// inwards, so that rounding (the same sums compiled twice) can never prove a pixel that
+// ray_free_in would not: those pixels take the whole test. Measured (knot, seed rig):
+// 27 M of the 32 M pixels with a background sample end at these tests, and the pass over
+// every pixel cost 1.2 s, of which the loads of its key and link 0.2 s.
+ivec4 free_row_spans(int v, int y) {
+    const ivec4 NONE = ivec4(VIEW_W, -1, -1, VIEW_W);
+    int r0 = int(ref_of_rank[v * N_REFS]);
+    float D = ray_d(r0, v);
+    if (abs(D) < 1e-6) return NONE;   // ray_free_in reads the pixel's own column
+    int base = (r0 * VIEW_H + y) * BOUNDS_STRIDE;
+    float z_lo = bounds[base];
+    float t_hi = min(z_lo >= FREE_INF ? 0.0 : zero_parallax / z_lo, FREE_INF);
+    float t_lo = max(z_lo >= FREE_INF ? 0.0 : zero_parallax / far_depth, 0.0);
+    if (t_lo > t_hi) return ivec4(0, VIEW_W - 1, VIEW_W - 1, 0);   // every ray is free there
+    int first = int(bounds[base + 1]), last = int(bounds[BOUNDS_MAX_BASE + base + 1]);
+    // first x (0 .. VIEW_W) where each nondecreasing condition holds
+    int bound[4];
+    for (int k = 0; k < 4; ++k) {
+        int lo = 0, hi = VIEW_W;
+        while (lo < hi) {
+            int mid = (lo + hi) / 2;
+            float u_inf = float(mid) + 0.5 - D;
+            int c0 = ray_column(u_inf, D, t_lo), c1 = ray_column(u_inf, D, t_hi);
+            int lo_c = min(c0, c1), hi_c = max(c0, c1);
+            bool holds = k == 0 ? lo_c >= 0 : k == 1 ? hi_c >= ref_size.x : k == 2 ? hi_c >= first : lo_c > last;
+            if (holds) hi = mid; else lo = mid + 1;
+        }
+        bound[k] = lo;
+    }
+    return ivec4(bound[0] + FREE_ROW_MARGIN, bound[1] - 1 - FREE_ROW_MARGIN,
+                 bound[2] - 1 - FREE_ROW_MARGIN, bound[3] + FREE_ROW_MARGIN);
+}
+

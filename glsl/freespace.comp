@@ -1,17 +1,44 @@
 #version 430
-// Stage 2b: the free-space test of background samples (common_freespace.glsl), one
-// invocation per dense pixel, after reproject.comp and before holefill.comp. Where the
-// nearest reference's sample or the other references' best sample is background and
-// neither bracketing reference sees the pixel's whole ray free, the sample is withdrawn: the nearest one's
-// becomes UNPROVEN_KEY (holefill.comp treats it as a hole, and shows it only in a row
-// with nothing else), the other references' becomes empty (0 in the complemented link
-// image, reproject.comp).
+// Stage 2b: the free-space test of background samples (common_freespace.glsl), after
+// reproject.comp and before holefill.comp. Where the nearest reference's sample or the
+// other references' best sample is background and neither bracketing reference sees the
+// pixel's whole ray free, the sample is withdrawn: the nearest one's becomes UNPROVEN_KEY
+// (holefill.comp treats it as a hole, and shows it only in a row with nothing else), the
+// other references' becomes empty (0 in the complemented link image, reproject.comp).
+// In four steps, so that the test runs only where it can fail (llvmpipe runs every
+// instruction of a pass in every lane, so an early return saves nothing: the test over
+// every pixel cost the knot 1.2 s at the seed rig, though 27 M of its 32 M background
+// pixels end at its first tests, which read nothing of the pixel, and 46 M pixels hold
+// no background sample at all):
+// FREE_SPACE_STEP == FREE_SPACE_ROWS: one invocation per dense row finds the pixels the
+//   nearer reference proves free without a walk (free_row_spans);
+// FREE_SPACE_STEP == FREE_SPACE_MARK: one invocation per 32 pixels of a row (one mask
+//   word, as emptyrows.comp) marks those with a background sample outside those spans
+//   and lists the word where any is (the list's count cleared to 0 before);
+// FREE_SPACE_STEP == FREE_SPACE_SIZE: one invocation writes the next step's indirect
+//   dispatch from the count (nothing read back);
+// FREE_SPACE_STEP == FREE_SPACE_PIXELS: a workgroup per listed word, an invocation per pixel.
 layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 
 #include "common_keys.glsl"
 #include "common_gbuffer.glsl"
 #include "common_camera.glsl"
+#include "common_list_dispatch.glsl"
 
+layout(std430, binding = FREE_WORDS_BUFFER) buffer FreeWords {
+    uint word_count;
+    uint pad0, pad1, pad2;
+    uvec2 words[];   // ((v * VIEW_H + y) * MASK_WORDS + x / 32, the marked pixels' bits x % 32)
+};
+layout(std430, binding = FREE_ROWS_BUFFER) buffer FreeRows { ivec4 free_rows[]; };   // [v * VIEW_H + y]: free_row_spans
+
+#if FREE_SPACE_STEP == FREE_SPACE_SIZE
+layout(std430, binding = FREE_DISPATCH_BUFFER) writeonly buffer FreeDispatch { uvec4 free_dispatch; };   // x, y, z
+
+void main() {
+    free_dispatch = uvec4(in_rows(word_count), 0u);
+}
+#else
 layout(r32ui, binding = KEY_IMAGE) uniform coherent uimage2DArray dense_keys;
 layout(r32ui, binding = LINK_IMAGE) uniform coherent uimage2DArray dense_links;
 layout(std430, binding = REF_OF_RANK_BUFFER) readonly buffer RefOfRank { uint ref_of_rank[]; };  // [view * N_REFS + rank]
@@ -22,14 +49,47 @@ uniform float far_depth;           // no surface is farther (hrtgl/stages/geomet
 
 #include "common_freespace.glsl"
 
+#if FREE_SPACE_STEP == FREE_SPACE_ROWS
+void main() {
+    uint row = list_invocation();
+    if (row >= uint(VIEW_H * N_VIEWS)) return;
+    free_rows[row] = free_row_spans(int(row) / VIEW_H, int(row) % VIEW_H);
+}
+#elif FREE_SPACE_STEP == FREE_SPACE_MARK
+bool has_background(ivec3 g) {
+    uint key = imageLoad(dense_keys, g).r;
+    uint ranked = ~imageLoad(dense_links, g).r;   // complemented (reproject.comp)
+    return (key != EMPTY_KEY && key_depth(key) == DEPTH_MAX) || (ranked != EMPTY_KEY && ranked_depth(ranked) == DEPTH_MAX);
+}
+
 void main() {
     ivec3 g = ivec3(gl_GlobalInvocationID);
-    if (g.x >= VIEW_W || g.y >= VIEW_H) return;
+    if (g.x >= MASK_WORDS) return;
+    uint row = uint(g.z * VIEW_H + g.y);
+    ivec4 s = free_rows[row];   // proven: x in [s.x, s.y] and (x <= s.z or x >= s.w)
+    uint bits = 0u;
+    for (int i = 0; i < 32; ++i) {
+        int x = g.x * 32 + i;
+        if (x >= VIEW_W) break;
+        bool proven = x >= s.x && x <= s.y && (x <= s.z || x >= s.w);
+        if (!proven && has_background(ivec3(x, g.y, g.z))) bits |= 1u << uint(i);
+    }
+    if (bits != 0u) words[atomicAdd(word_count, 1u)] = uvec2(row * uint(MASK_WORDS) + uint(g.x), bits);
+}
+#else
+void main() {
+    uvec2 word = words[list_workgroup()];
+    uint i = gl_LocalInvocationID.x;
+    if ((word.y & (1u << i)) == 0u) return;
+    uint row = word.x / uint(MASK_WORDS);
+    ivec3 g = ivec3(int(word.x % uint(MASK_WORDS)) * 32 + int(i), int(row) % VIEW_H, int(row) / VIEW_H);
     uint key = imageLoad(dense_keys, g).r;
     uint ranked = ~imageLoad(dense_links, g).r;   // complemented (reproject.comp)
     bool bg_key = key != EMPTY_KEY && key_depth(key) == DEPTH_MAX;
     bool bg_other = ranked != EMPTY_KEY && ranked_depth(ranked) == DEPTH_MAX;
-    if (!(bg_key || bg_other) || background_seen(g.z, g.x, g.y)) return;
+    if (background_seen(g.z, g.x, g.y)) return;
     if (bg_key) imageStore(dense_keys, g, uvec4(UNPROVEN_KEY));
     if (bg_other) imageStore(dense_links, g, uvec4(0u));
 }
+#endif
+#endif

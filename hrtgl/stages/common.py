@@ -34,6 +34,9 @@ OVERFLOW_DISPATCH_BUFFER = 19   # resolve.comp -> holefill.comp HOLEFILL_OVERFLO
 FAR_DISPATCH_BUFFER = 20   # emptyrows.comp -> farwarp.comp: its workgroups, one per listed row
 SURFACE_BLOCKS_BUFFER = 21   # shade_list.comp: the blocks of the shown list that show a surface ...
 SURFACE_FLAGS_BUFFER = 22    # ... as edges.comp flags them, a uint per block
+FREE_ROWS_BUFFER = 23   # freespace.comp: per dense row, the pixels proven free without a walk
+FREE_WORDS_BUFFER = 24   # ... the 32-pixel words with pixels its test must visit ...
+FREE_DISPATCH_BUFFER = 25   # ... and the workgroups over them, a word each
 # image units
 KEY_IMAGE = 0
 LINK_IMAGE = 1
@@ -58,6 +61,7 @@ SHOWN_PASSES = {"mark": 0, "list": 1}   # shown.comp's SHOWN_PASS values (stages
 HOLEFILL_PASSES = {"rows": 0, "overflow": 1}   # holefill.comp's HOLEFILL_PASS values
 RESOLVE_STEPS = {"size": 0, "rays": 1}   # resolve.comp's RESOLVE_STEP values: size the dispatch, trace
 EMPTYROWS_STEPS = {"mark": 0, "size": 1}   # emptyrows.comp's EMPTYROWS_STEP values: list the rows, size farwarp.comp's dispatch
+FREE_SPACE_STEPS = {"rows": 0, "mark": 1, "size": 2, "pixels": 3}   # freespace.comp's FREE_SPACE_STEP values
 EDGES_OVERS = {"all": 0, "shown": 1}     # edges.comp's EDGES_OVER values: every dense pixel, the shown list
 # shade_list.comp's SHADE_LIST_STEP values: every shown pixel; list the flagged surface blocks;
 # size the dispatch over them; the pixels of the surface blocks alone
@@ -67,6 +71,7 @@ HOLEFILL_WG = 64
 BOUNDS_BLOCK = 16  # reference columns per block minimum of the free-space test
 FREE_INF = 3.0e38  # the view depth the free-space test gives "nothing drawn"
 FREE_SPACE_RANKS = 2  # references the free-space test asks per view: the bracketing pair (nearer first)
+FREE_ROW_MARGIN = 2   # pixels by which freespace.comp's per-row proven spans keep clear of their bounds (rounding)
 FREE_MARGIN = 0.01    # the free-space test's surface must lie this fraction behind the ray's farthest point in a column
 FILL_MODES = {name: i for i, name in enumerate(FILLS)}       # the shaders' FILL_MODE values
 RESOLVE_MODES = {name: i for i, name in enumerate(RESOLVES)}  # the shaders' RESOLVE_MODE values
@@ -95,7 +100,9 @@ def defines(**extra) -> dict:
         "TRACE_LIST_BUFFER": TRACE_LIST_BUFFER, "SLOT_MATERIAL_BUFFER": SLOT_MATERIAL_BUFFER, "SLOT_UV_BUFFER": SLOT_UV_BUFFER,
         "ATTRIBUTE_IMAGE": ATTRIBUTE_IMAGE, "RESOLVE_FILL": RESOLVE_MODES["fill"], "RESOLVE_TRACE": RESOLVE_MODES["trace"], "KEY_IMAGE": KEY_IMAGE, "LINK_IMAGE": LINK_IMAGE,
         "UNIT_SHOWN": UNIT_SHOWN, "SHOWN_LIST_BUFFER": SHOWN_LIST_BUFFER, "OVERFLOW_DISPATCH_BUFFER": OVERFLOW_DISPATCH_BUFFER, "FAR_DISPATCH_BUFFER": FAR_DISPATCH_BUFFER,
-        "SURFACE_BLOCKS_BUFFER": SURFACE_BLOCKS_BUFFER, "SURFACE_FLAGS_BUFFER": SURFACE_FLAGS_BUFFER,
+        "SURFACE_BLOCKS_BUFFER": SURFACE_BLOCKS_BUFFER, "FREE_ROWS_BUFFER": FREE_ROWS_BUFFER, "FREE_WORDS_BUFFER": FREE_WORDS_BUFFER, "FREE_DISPATCH_BUFFER": FREE_DISPATCH_BUFFER,
+        "FREE_SPACE_ROWS": FREE_SPACE_STEPS["rows"], "FREE_SPACE_MARK": FREE_SPACE_STEPS["mark"], "FREE_SPACE_SIZE": FREE_SPACE_STEPS["size"],
+        "FREE_SPACE_PIXELS": FREE_SPACE_STEPS["pixels"], "FREE_ROW_MARGIN": FREE_ROW_MARGIN, "SURFACE_FLAGS_BUFFER": SURFACE_FLAGS_BUFFER,
         "SURFACE_BLOCK": SURFACE_BLOCK, "SHADE_LIST_SHOWN": SHADE_LIST_STEPS["shown"],
         "SHADE_LIST_COMPACT": SHADE_LIST_STEPS["compact"], "SHADE_LIST_SIZE": SHADE_LIST_STEPS["size"],
         "SHADE_LIST_BLOCKS": SHADE_LIST_STEPS["blocks"], "SHADE_LIST_STEP": SHADE_LIST_STEPS["shown"],

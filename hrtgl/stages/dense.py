@@ -19,7 +19,7 @@ import numpy as np
 from .. import gl
 from ..cameras import warp_spans
 from ..errors import HrtglError
-from .common import (RESOLVE_MODES, BOUNDS_BLOCK, BOUNDS_BUFFER, CRACK_SURFACE, EMPTYROWS_STEPS, FAR_DISPATCH_BUFFER, FILL_MODES, FREE_SPACE_RANKS, HOLEFILL_PASSES, HOLEFILL_WG, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, REF_OF_RANK_BUFFER, REPROJECT_WG,
+from .common import (RESOLVE_MODES, BOUNDS_BLOCK, BOUNDS_BUFFER, CRACK_SURFACE, EMPTYROWS_STEPS, FAR_DISPATCH_BUFFER, FILL_MODES, FREE_DISPATCH_BUFFER, FREE_ROWS_BUFFER, FREE_WORDS_BUFFER, FREE_SPACE_RANKS, FREE_SPACE_STEPS, HOLEFILL_PASSES, HOLEFILL_WG, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, REF_OF_RANK_BUFFER, REPROJECT_WG,
                      STATS_BUFFER, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_DEPTH, barrier, defines, run_groups,
                      set_camera, set_uniform)
 
@@ -145,13 +145,20 @@ class DenseViews:
                                                                           HOLEFILL_PASS=HOLEFILL_PASSES["overflow"])))
                          if trace_list is not None else None)
         self.free_space = free_space
-        self.depthbounds = self.freespace = self.bounds_buffer = None
+        self.depthbounds = self.freespace = self.freerows = self.freemark = self.freesize = None
+        self.bounds_buffer = self.free_rows = self.free_words = self.free_dispatch = None
         if free_space or self.far:     # the free-space test and farwarp.comp read the depth bounds
             self.depthbounds = programs.compute("depthbounds.comp", defines(**dict(extra, WG_X=HOLEFILL_WG)))
             self.bounds_buffer = ctx.buffer(reserve=2 * 4 * self.refs * h * self.bounds_stride)
         if free_space:
-            self.freespace = programs.compute("freespace.comp", defines(**dict(
-                extra, WG_X=HOLEFILL_WG, FREE_SPACE_RANKS=min(self.refs, FREE_SPACE_RANKS))))
+            free = dict(extra, WG_X=HOLEFILL_WG, FREE_SPACE_RANKS=min(self.refs, FREE_SPACE_RANKS))
+            self.freerows = programs.compute("freespace.comp", defines(**dict(free, FREE_SPACE_STEP=FREE_SPACE_STEPS["rows"])))
+            self.freemark = programs.compute("freespace.comp", defines(**dict(free, WG_X=EMPTYROWS_WG, FREE_SPACE_STEP=FREE_SPACE_STEPS["mark"])))
+            self.freesize = programs.compute("freespace.comp", defines(**dict(free, WG_X=1, FREE_SPACE_STEP=FREE_SPACE_STEPS["size"])))
+            self.freespace = programs.compute("freespace.comp", defines(**dict(free, WG_X=32, FREE_SPACE_STEP=FREE_SPACE_STEPS["pixels"])))
+            self.free_rows = ctx.buffer(reserve=16 * self.views * h)
+            self.free_words = ctx.buffer(reserve=16 + 8 * self.views * h * math.ceil(w / 32))   # at most every word
+            self.free_dispatch = ctx.buffer(np.array([0, 1, 1, 0], np.uint32).tobytes())
         self.keys = ctx.texture_array((w, h, self.views), 1, dtype="u4")
         self.links = ctx.texture_array((w, h, self.views), 1, dtype="u4")
         for tex in (self.keys, self.links):
@@ -160,7 +167,7 @@ class DenseViews:
         self.ref_of_rank_buffer = ctx.buffer(np.argsort(ranks, axis=1).astype(np.uint32).tobytes())
         self.stats_buffer = ctx.buffer(reserve=8)
         spans = warp_spans(rig.views, rig.ref_views)
-        for prog in (self.reproject, self.reproject_other, self.farwarp, self.freespace):
+        for prog in (self.reproject, self.reproject_other, self.farwarp, self.freerows, self.freemark, self.freespace):
             if prog is None:
                 continue
             set_uniform(prog, "ref_view", np.asarray(rig.ref_views, dtype=np.int32))
@@ -175,8 +182,10 @@ class DenseViews:
         w, h = self.size
         if self.freespace is not None:
             far = cams.camera.far
-            set_uniform(self.freespace, "far_depth", float(min(far, far_depth) if far_depth else far))
-        for prog in (self.reproject, self.reproject_other, self.farwarp, self.freespace, self.depthbounds):
+            for prog in (self.freerows, self.freemark, self.freespace):
+                set_uniform(prog, "far_depth", float(min(far, far_depth) if far_depth else far))
+        for prog in (self.reproject, self.reproject_other, self.farwarp, self.freerows, self.freemark,
+                     self.freespace, self.depthbounds):
             if prog is None:
                 continue
             set_camera(prog, cams)
@@ -220,7 +229,17 @@ class DenseViews:
                 self.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
                 self.links.bind_to_image(LINK_IMAGE, read=True, write=True)
                 self.ref_of_rank_buffer.bind_to_storage_buffer(REF_OF_RANK_BUFFER)
-                self.freespace.run(math.ceil(w / HOLEFILL_WG), h, self.views)
+                self.free_words.write(np.zeros(1, np.uint32).tobytes())
+                self.free_rows.bind_to_storage_buffer(FREE_ROWS_BUFFER)
+                self.free_words.bind_to_storage_buffer(FREE_WORDS_BUFFER)
+                run_groups(self.freerows, holefill_groups(self.views, self.size))   # a row each, as the hole fill
+                barrier(self.ctx, "storage")
+                self.freemark.run(math.ceil(math.ceil(w / 32) / EMPTYROWS_WG), h, self.views)
+                barrier(self.ctx, "storage")
+                self.free_dispatch.bind_to_storage_buffer(FREE_DISPATCH_BUFFER)
+                self.freesize.run(1, 1, 1)
+                barrier(self.ctx, "command", "storage")
+                self.freespace.run_indirect(self.free_dispatch)
                 barrier(self.ctx, "image")
         with timer.stage("holefill"):
             self.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
@@ -275,12 +294,12 @@ class DenseViews:
         if self.keys is not None:
             self.programs.put(self.reproject)
             for prog in (self.reproject_other, self.emptyrows, self.farsize, self.farwarp, self.depthbounds,
-                         self.freespace, self.overflow):
+                         self.freerows, self.freemark, self.freesize, self.freespace, self.overflow):
                 if prog is not None:
                     self.programs.put(prog)
             self.programs.put(self.holefill)
         for name in ("keys", "links", "ref_of_rank_buffer", "stats_buffer", "bounds_buffer", "far_rows",
-                     "far_dispatch", "trace_list"):
+                     "far_dispatch", "free_rows", "free_words", "free_dispatch", "trace_list"):
             obj = getattr(self, name, None)
             if obj is not None:
                 obj.release()
