@@ -7,9 +7,8 @@
 // other references' becomes empty (0 in the complemented link image, reproject.comp).
 // In four steps, so that the test runs only where it can fail (llvmpipe runs every
 // instruction of a pass in every lane, so an early return saves nothing: the test over
-// every pixel cost the knot 1.2 s at the seed rig, though 27 M of its 32 M background
-// pixels end at its first tests, which read nothing of the pixel, and 46 M pixels hold
-// no background sample at all):
+// every pixel cost the knot 1.2 s at the seed rig, though 27 M of the 32 M rays it
+// walked, of 79 M pixels, ended at its first tests, which read nothing of the pixel):
 // FREE_SPACE_STEP == FREE_SPACE_ROWS: one invocation per dense row finds the pixels the
 //   nearer reference proves free without a walk (free_row_spans);
 // FREE_SPACE_STEP == FREE_SPACE_MARK: one invocation per 32 pixels of a row (one mask
