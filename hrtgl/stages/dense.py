@@ -99,7 +99,7 @@ class DenseViews:
         """``warp_refs``: how many references, bracketing first (cameras.reference_ranks),
         may serve a dense view: 1 the nearer bracketing one only, 2 the bracketing pair, more
         also the farther ones, for the pixels the pair leaves without a sample; default all
-        of them. ``free_space``: run the free-space test of background samples
+        of them (with ``trace_list``, two at most: see self.far). ``free_space``: run the free-space test of background samples
         (depthbounds.comp, freespace.comp) before the hole fill. ``trace_list``: a
         stages.resolve.TraceList, for --resolve trace: the hole fill leaves the holes
         empty for edges.comp to list there (past its capacity, fill_overflow fills them)."""
@@ -122,8 +122,11 @@ class DenseViews:
         self.bounds_stride = 2 + math.ceil(2 * w / BOUNDS_BLOCK) + 1   # row min, first drawn column, block mins
         extra.update(BOUNDS_BLOCK=BOUNDS_BLOCK, BOUNDS_STRIDE=self.bounds_stride,
                      BOUNDS_MAX_BASE=self.refs * h * self.bounds_stride)   # then the block maxima
-        # the farther references, for what the bracketing pair leaves empty
-        self.far = self.warp_refs > 2
+        # the farther references, for what the bracketing pair leaves empty; not with the
+        # trace, where holefill.comp traces every pixel such a sample would fill (the target
+        # may see in front of it what none of the references saw), so warping them only
+        # cost time (knot at the seed rig: 0.45 s of reproject's 1.4 s, panel identical)
+        self.far = self.warp_refs > 2 and trace_list is None
         self.reproject = programs.compute("reproject.comp", defines(**dict(extra, WARP_PASS=0)))
         # the other bracketing reference (none with one reference, or warp_refs = 1)
         self.reproject_other = (programs.compute("reproject.comp", defines(**dict(extra, WARP_PASS=1)))
