@@ -13,10 +13,16 @@
 //   nearer reference proves free without a walk (free_row_spans);
 // FREE_SPACE_STEP == FREE_SPACE_MARK: one invocation per 32 pixels of a row (one mask
 //   word, as emptyrows.comp) marks those with a background sample outside those spans
-//   and lists the word where any is (the list's count cleared to 0 before);
+//   and lists each run of 8 of them (an octet) where any is (the list's count cleared to
+//   0 before);
 // FREE_SPACE_STEP == FREE_SPACE_SIZE: one invocation writes the next step's indirect
 //   dispatch from the count (nothing read back);
-// FREE_SPACE_STEP == FREE_SPACE_PIXELS: a workgroup per listed word, an invocation per pixel.
+// FREE_SPACE_STEP == FREE_SPACE_PIXELS: an invocation per pixel of the listed octets, four
+//   octets a workgroup (an octet is one 8-lane batch of llvmpipe's on 256-bit vectors: a
+//   workgroup per listed 32-pixel word ran 2.5 lanes for each marked pixel, the knot's
+//   test 0.8 s over 13.9 M lanes).
+const int OCTETS = MASK_WORDS * 4;   // octets of a row (the last ones may lie past its end)
+const uint GROUP_OCTETS = 4u;        // octets a workgroup of FREE_SPACE_PIXELS (WG_X = 32, stages/dense.py)
 layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 
 #include "common_keys.glsl"
@@ -24,10 +30,10 @@ layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 #include "common_camera.glsl"
 #include "common_list_dispatch.glsl"
 
-layout(std430, binding = FREE_WORDS_BUFFER) buffer FreeWords {
-    uint word_count;
+layout(std430, binding = FREE_OCTETS_BUFFER) buffer FreeOctets {
+    uint octet_count;
     uint pad0, pad1, pad2;
-    uvec2 words[];   // ((v * VIEW_H + y) * MASK_WORDS + x / 32, the marked pixels' bits x % 32)
+    uvec2 octets[];   // ((v * VIEW_H + y) * OCTETS + x / 8, the marked pixels' bits x % 8)
 };
 layout(std430, binding = FREE_ROWS_BUFFER) buffer FreeRows { ivec4 free_rows[]; };   // [v * VIEW_H + y]: free_row_spans
 
@@ -35,7 +41,7 @@ layout(std430, binding = FREE_ROWS_BUFFER) buffer FreeRows { ivec4 free_rows[]; 
 layout(std430, binding = FREE_DISPATCH_BUFFER) writeonly buffer FreeDispatch { uvec4 free_dispatch; };   // x, y, z
 
 void main() {
-    free_dispatch = uvec4(in_rows(word_count), 0u);
+    free_dispatch = uvec4(in_rows((octet_count + GROUP_OCTETS - 1u) / GROUP_OCTETS), 0u);
 }
 #else
 layout(r32ui, binding = KEY_IMAGE) uniform coherent uimage2DArray dense_keys;
@@ -73,15 +79,25 @@ void main() {
         bool proven = x >= s.x && x <= s.y && (x <= s.z || x >= s.w);
         if (!proven && has_background(ivec3(x, g.y, g.z))) bits |= 1u << uint(i);
     }
-    if (bits != 0u) words[atomicAdd(word_count, 1u)] = uvec2(row * uint(MASK_WORDS) + uint(g.x), bits);
+    if (bits == 0u) return;
+    uint n = 0u;
+    for (uint k = 0u; k < 4u; ++k) n += ((bits >> (8u * k)) & 0xFFu) != 0u ? 1u : 0u;
+    uint at = atomicAdd(octet_count, n);
+    for (uint k = 0u; k < 4u; ++k) {
+        uint byte_bits = (bits >> (8u * k)) & 0xFFu;
+        if (byte_bits == 0u) continue;
+        octets[at++] = uvec2(row * uint(OCTETS) + uint(g.x) * 4u + k, byte_bits);
+    }
 }
 #else
 void main() {
-    uvec2 word = words[list_workgroup()];
-    uint i = gl_LocalInvocationID.x;
-    if ((word.y & (1u << i)) == 0u) return;
-    uint row = word.x / uint(MASK_WORDS);
-    ivec3 g = ivec3(int(word.x % uint(MASK_WORDS)) * 32 + int(i), int(row) % VIEW_H, int(row) / VIEW_H);
+    uint e = list_workgroup() * GROUP_OCTETS + gl_LocalInvocationID.x / 8u;
+    if (e >= octet_count) return;
+    uvec2 octet = octets[e];
+    uint i = gl_LocalInvocationID.x % 8u;
+    if ((octet.y & (1u << i)) == 0u) return;
+    uint row = octet.x / uint(OCTETS);
+    ivec3 g = ivec3(int(octet.x % uint(OCTETS)) * 8 + int(i), int(row) % VIEW_H, int(row) / VIEW_H);
     uint key = imageLoad(dense_keys, g).r;
     uint ranked = ~imageLoad(dense_links, g).r;   // complemented (reproject.comp)
     bool bg_key = key != EMPTY_KEY && key_depth(key) == DEPTH_MAX;

@@ -35,8 +35,8 @@ FAR_DISPATCH_BUFFER = 20   # emptyrows.comp -> farwarp.comp: its workgroups, one
 SURFACE_BLOCKS_BUFFER = 21   # shade_list.comp: the blocks of the shown list that show a surface ...
 SURFACE_FLAGS_BUFFER = 22    # ... as edges.comp flags them, a uint per block
 FREE_ROWS_BUFFER = 23   # freespace.comp: per dense row, the pixels proven free without a walk
-FREE_WORDS_BUFFER = 24   # ... the 32-pixel words with pixels its test must visit ...
-FREE_DISPATCH_BUFFER = 25   # ... and the workgroups over them, a word each
+FREE_OCTETS_BUFFER = 24   # ... the runs of 8 pixels (octets) holding pixels its test must visit ...
+FREE_DISPATCH_BUFFER = 25   # ... and the workgroups over them, four octets each
 # image units
 KEY_IMAGE = 0
 LINK_IMAGE = 1
@@ -100,7 +100,7 @@ def defines(**extra) -> dict:
         "TRACE_LIST_BUFFER": TRACE_LIST_BUFFER, "SLOT_MATERIAL_BUFFER": SLOT_MATERIAL_BUFFER, "SLOT_UV_BUFFER": SLOT_UV_BUFFER,
         "ATTRIBUTE_IMAGE": ATTRIBUTE_IMAGE, "RESOLVE_FILL": RESOLVE_MODES["fill"], "RESOLVE_TRACE": RESOLVE_MODES["trace"], "KEY_IMAGE": KEY_IMAGE, "LINK_IMAGE": LINK_IMAGE,
         "UNIT_SHOWN": UNIT_SHOWN, "SHOWN_LIST_BUFFER": SHOWN_LIST_BUFFER, "OVERFLOW_DISPATCH_BUFFER": OVERFLOW_DISPATCH_BUFFER, "FAR_DISPATCH_BUFFER": FAR_DISPATCH_BUFFER,
-        "SURFACE_BLOCKS_BUFFER": SURFACE_BLOCKS_BUFFER, "FREE_ROWS_BUFFER": FREE_ROWS_BUFFER, "FREE_WORDS_BUFFER": FREE_WORDS_BUFFER, "FREE_DISPATCH_BUFFER": FREE_DISPATCH_BUFFER,
+        "SURFACE_BLOCKS_BUFFER": SURFACE_BLOCKS_BUFFER, "FREE_ROWS_BUFFER": FREE_ROWS_BUFFER, "FREE_OCTETS_BUFFER": FREE_OCTETS_BUFFER, "FREE_DISPATCH_BUFFER": FREE_DISPATCH_BUFFER,
         "FREE_SPACE_ROWS": FREE_SPACE_STEPS["rows"], "FREE_SPACE_MARK": FREE_SPACE_STEPS["mark"], "FREE_SPACE_SIZE": FREE_SPACE_STEPS["size"],
         "FREE_SPACE_PIXELS": FREE_SPACE_STEPS["pixels"], "FREE_ROW_MARGIN": FREE_ROW_MARGIN, "SURFACE_FLAGS_BUFFER": SURFACE_FLAGS_BUFFER,
         "SURFACE_BLOCK": SURFACE_BLOCK, "SHADE_LIST_SHOWN": SHADE_LIST_STEPS["shown"],

@@ -19,7 +19,7 @@ import numpy as np
 from .. import gl
 from ..cameras import warp_spans
 from ..errors import HrtglError
-from .common import (RESOLVE_MODES, BOUNDS_BLOCK, BOUNDS_BUFFER, CRACK_SURFACE, EMPTYROWS_STEPS, FAR_DISPATCH_BUFFER, FILL_MODES, FREE_DISPATCH_BUFFER, FREE_ROWS_BUFFER, FREE_WORDS_BUFFER, FREE_SPACE_RANKS, FREE_SPACE_STEPS, HOLEFILL_PASSES, HOLEFILL_WG, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, REF_OF_RANK_BUFFER, REPROJECT_WG,
+from .common import (RESOLVE_MODES, BOUNDS_BLOCK, BOUNDS_BUFFER, CRACK_SURFACE, EMPTYROWS_STEPS, FAR_DISPATCH_BUFFER, FILL_MODES, FREE_DISPATCH_BUFFER, FREE_ROWS_BUFFER, FREE_OCTETS_BUFFER, FREE_SPACE_RANKS, FREE_SPACE_STEPS, HOLEFILL_PASSES, HOLEFILL_WG, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, REF_OF_RANK_BUFFER, REPROJECT_WG,
                      STATS_BUFFER, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_DEPTH, barrier, defines, run_groups,
                      set_camera, set_uniform)
 
@@ -29,6 +29,7 @@ MIN_SEPARATION = 1e-3  # surfaces this fraction of the depth range apart must ne
 MAX_DEPTH_BITS = 20    # float32 log() resolves ~1e-7 of the log range: finer bins would be noise
 FAR_ROWS_BUFFER = 7    # emptyrows.comp -> farwarp.comp: the target pixels the bracketing pair left empty
 EMPTYROWS_WG = 32      # invocations of 32 pixels each: a 1024-pixel row per workgroup
+FREE_TEST_WG = 32     # freespace.comp's test: four octets of 8 pixels a workgroup (its GROUP_OCTETS)
 FARWARP_WG = 16       # a workgroup per listed row: few invocations, each over several blocks
 
 
@@ -149,7 +150,7 @@ class DenseViews:
                          if trace_list is not None else None)
         self.free_space = free_space
         self.depthbounds = self.freespace = self.freerows = self.freemark = self.freesize = None
-        self.bounds_buffer = self.free_rows = self.free_words = self.free_dispatch = None
+        self.bounds_buffer = self.free_rows = self.free_octets = self.free_dispatch = None
         if free_space or self.far:     # the free-space test and farwarp.comp read the depth bounds
             self.depthbounds = programs.compute("depthbounds.comp", defines(**dict(extra, WG_X=HOLEFILL_WG)))
             self.bounds_buffer = ctx.buffer(reserve=2 * 4 * self.refs * h * self.bounds_stride)
@@ -158,9 +159,9 @@ class DenseViews:
             self.freerows = programs.compute("freespace.comp", defines(**dict(free, FREE_SPACE_STEP=FREE_SPACE_STEPS["rows"])))
             self.freemark = programs.compute("freespace.comp", defines(**dict(free, WG_X=EMPTYROWS_WG, FREE_SPACE_STEP=FREE_SPACE_STEPS["mark"])))
             self.freesize = programs.compute("freespace.comp", defines(**dict(free, WG_X=1, FREE_SPACE_STEP=FREE_SPACE_STEPS["size"])))
-            self.freespace = programs.compute("freespace.comp", defines(**dict(free, WG_X=32, FREE_SPACE_STEP=FREE_SPACE_STEPS["pixels"])))
+            self.freespace = programs.compute("freespace.comp", defines(**dict(free, WG_X=FREE_TEST_WG, FREE_SPACE_STEP=FREE_SPACE_STEPS["pixels"])))
             self.free_rows = ctx.buffer(reserve=16 * self.views * h)
-            self.free_words = ctx.buffer(reserve=16 + 8 * self.views * h * math.ceil(w / 32))   # at most every word
+            self.free_octets = ctx.buffer(reserve=16 + 8 * self.views * h * 4 * math.ceil(w / 32))   # at most every octet
             self.free_dispatch = ctx.buffer(np.array([0, 1, 1, 0], np.uint32).tobytes())
         self.keys = ctx.texture_array((w, h, self.views), 1, dtype="u4")
         self.links = ctx.texture_array((w, h, self.views), 1, dtype="u4")
@@ -232,9 +233,9 @@ class DenseViews:
                 self.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
                 self.links.bind_to_image(LINK_IMAGE, read=True, write=True)
                 self.ref_of_rank_buffer.bind_to_storage_buffer(REF_OF_RANK_BUFFER)
-                self.free_words.write(np.zeros(1, np.uint32).tobytes())
+                self.free_octets.write(np.zeros(1, np.uint32).tobytes())
                 self.free_rows.bind_to_storage_buffer(FREE_ROWS_BUFFER)
-                self.free_words.bind_to_storage_buffer(FREE_WORDS_BUFFER)
+                self.free_octets.bind_to_storage_buffer(FREE_OCTETS_BUFFER)
                 run_groups(self.freerows, holefill_groups(self.views, self.size))   # a row each, as the hole fill
                 barrier(self.ctx, "storage")
                 self.freemark.run(math.ceil(math.ceil(w / 32) / EMPTYROWS_WG), h, self.views)
@@ -302,7 +303,7 @@ class DenseViews:
                     self.programs.put(prog)
             self.programs.put(self.holefill)
         for name in ("keys", "links", "ref_of_rank_buffer", "stats_buffer", "bounds_buffer", "far_rows",
-                     "far_dispatch", "free_rows", "free_words", "free_dispatch", "trace_list"):
+                     "far_dispatch", "free_rows", "free_octets", "free_dispatch", "trace_list"):
             obj = getattr(self, name, None)
             if obj is not None:
                 obj.release()
