@@ -5,7 +5,10 @@
 //     x  octahedral world-space unit normal, snorm16 x 2 (steps of 3e-5)
 //     y  the diffuse texture's colour at the sample (1 where untextured), unorm 11:11:10
 //     z  the part's index in the scene's material table (common_materials.glsl:
-//        diffuse, specular and shininess as float32, exactly what ECVIR's uniforms hold)
+//        diffuse, specular and shininess as float32, exactly what ECVIR's uniforms hold),
+//        MATERIAL_MASK of it; in a reference view, after refedges.comp (--resolve trace),
+//        its two high bits say whether the pixel and its left / right neighbour are not
+//        one surface (EDGE_LEFT_BIT, EDGE_RIGHT_BIT)
 //     w  the view depth z as float bits (linear_depth of the window depth), 0 = nothing drawn
 
 #include "common_math.glsl"
@@ -43,7 +46,10 @@ uvec4 encode_attributes(vec3 n, vec3 texture_color, int material, float z) {
 
 vec3 attribute_normal(uvec4 a) { return decode_normal(unpackSnorm2x16(a.x)); }
 vec3 attribute_texture_color(uvec4 a) { return unpack_unorm_11_11_10(a.y); }
-int attribute_material(uvec4 a) { return int(a.z); }
+const uint EDGE_LEFT_BIT = 1u << 31, EDGE_RIGHT_BIT = 1u << 30;
+int attribute_material(uvec4 a) { return int(a.z & MATERIAL_MASK); }
+// refedges.comp's answer for the neighbour to the right (or the left)
+bool attribute_edge(uvec4 a, bool right) { return (a.z & (right ? EDGE_RIGHT_BIT : EDGE_LEFT_BIT)) != 0u; }
 float attribute_z(uvec4 a) { return uintBitsToFloat(a.w); }   // 0: nothing drawn
 
 // Reversed-Z window depth -> view-space distance along the view axis.

@@ -85,7 +85,7 @@ bool needs_trace(ivec3 g, uint key) {
     if (link != 0u || key_x(key) == X_MASK) return false;
     int ref = key_ref(key);
     ivec3 a = ivec3(min(int(key_x(key)), ref_size.x - 1), g.y, ref);
-    bool a_drawn, b_drawn;
+    bool a_drawn;
     uvec4 sa = texelFetch(ref_attributes, a, 0);
     float za = sample_z(sa, a_drawn);
     // where this pixel's centre lies in A's row (nothing drawn moves as if infinitely far)
@@ -125,16 +125,9 @@ bool needs_trace(ivec3 g, uint key) {
             return true;
         }
     }
-    int xb = a.x + (delta >= 0.0 ? 1 : -1);
-    if (xb < 0 || xb >= ref_size.x) return false;
-    uvec4 sb = texelFetch(ref_attributes, ivec3(xb, g.y, ref), 0);
-    float zb = sample_z(sb, b_drawn);
-    bool edge = a_drawn != b_drawn || (a_drawn && abs(za - zb) > RESAMPLE_SAME_SURFACE * za);
-    if (!edge && a_drawn) {
-        edge = attribute_material(sa) != attribute_material(sb)
-            || dot(attribute_normal(sa), attribute_normal(sb)) < CREASE_COS;
-    }
-    return edge;
+    // A and its neighbour B on the side of the centre are not one surface (refedges.comp;
+    // none past the row's end)
+    return attribute_edge(sa, delta >= 0.0);
 }
 
 #if EDGES_OVER == EDGES_SHOWN

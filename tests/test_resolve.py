@@ -279,3 +279,39 @@ def test_the_shown_mask_is_the_panel_map_read_backwards(ctx, small_display, knot
     want = np.zeros_like(mask)
     want[vm, np.broadcast_to(sy[:, None], vm.shape), np.broadcast_to(sx[None, :], vm.shape)] = True
     assert np.array_equal(mask, want)
+
+
+def test_reference_edge_flags_match_the_test_they_stand_for(ctx, small_display):
+    """refedges.comp flags each reference pixel whose left / right neighbour is not one
+    surface with it (one drawn and one not, depths apart, two materials, a crease), for
+    edges.comp; the flags equal that test made in numpy on the decoded attributes, but
+    within float rounding of its two thresholds."""
+    from hrtgl.stages.common import MATERIAL_BITS, RESAMPLE_SAME_SURFACE, read_layers
+    from hrtgl.stages.gbuffer import decode_octahedral
+    from hrtgl.stages.resolve import CREASE_COS
+
+    scene = load_scene(SCENES / "materials.toml")   # creases, several materials, background
+    with Renderer(scene, small_display, ctx=ctx, resolve="trace", **RIG) as r:
+        r.views(0)
+        att = read_layers(r.method_impl("hrt").gbuffers().attributes, np.uint32, 4)[:r.rig.refs]
+    flags_left, flags_right = (att[..., 2] >> 31) & 1, (att[..., 2] >> 30) & 1
+    material = att[..., 2] & ((1 << MATERIAL_BITS) - 1)
+    z = att[..., 3].view(np.float32).astype(np.float64)
+    x = att[..., 0]
+    snorm = lambda v: np.clip(v.astype(np.uint16).view(np.int16).astype(np.float64) / 32767.0, -1.0, 1.0)
+    normal = decode_octahedral(np.stack([snorm(x & 0xFFFF), snorm(x >> 16)], -1))
+    a, b = np.s_[..., :-1], np.s_[..., 1:]        # each pixel and its right neighbour
+    drawn = z > 0
+    za, zb = z[a], z[b]
+    both = drawn[a] & drawn[b]
+    cos = np.sum(normal[..., :-1, :] * normal[..., 1:, :], axis=-1)
+    # the depth step as the flagging pixel sees it: A's flag for its right neighbour, B's for its left
+    for flags, apart, name in ((flags_right[a], np.abs(za - zb) - RESAMPLE_SAME_SURFACE * za, "right"),
+                               (flags_left[b], np.abs(za - zb) - RESAMPLE_SAME_SURFACE * zb, "left")):
+        expect = (drawn[a] != drawn[b]) | (both & ((apart > 0) | (material[a] != material[b]) | (cos < CREASE_COS)))
+        close = both & ((np.abs(apart) < 1e-5 * za) | (np.abs(cos - CREASE_COS) < 1e-5))
+        wrong = (flags.astype(bool) != expect) & ~close
+        assert not wrong.any(), (name, int(wrong.sum()))
+        assert expect.sum() > 100 and (~expect).sum() > 100
+    # no pixel flags a neighbour past its row's end
+    assert not flags_left[..., 0].any() and not flags_right[..., -1].any()

@@ -69,6 +69,7 @@ SHADE_LIST_STEPS = {"shown": 0, "compact": 1, "size": 2, "blocks": 3}
 SURFACE_BLOCK = 64   # shown-list entries per surface block (shade_list.comp: a workgroup each)
 HOLEFILL_WG = 64
 BOUNDS_BLOCK = 16  # reference columns per block minimum of the free-space test
+MATERIAL_BITS = 30   # of a G-buffer attribute's z (common_gbuffer.glsl): the two above are refedges.comp's
 FREE_INF = 3.0e38  # the view depth the free-space test gives "nothing drawn"
 FREE_SPACE_RANKS = 2  # references the free-space test asks per view: the bracketing pair (nearer first)
 FREE_ROW_MARGIN = 2   # pixels by which freespace.comp's per-row proven spans keep clear of their bounds (rounding)
@@ -112,7 +113,7 @@ def defines(**extra) -> dict:
         "HOLEFILL_PASS": HOLEFILL_PASSES["rows"], "HOLE_LINKS": 1,
         "RESOLVE_SIZE": RESOLVE_STEPS["size"], "RESOLVE_RAYS": RESOLVE_STEPS["rays"], "MAX_GROUPS": MAX_GROUPS,
         "EDGES_ALL": EDGES_OVERS["all"], "EDGES_SHOWN": EDGES_OVERS["shown"], "EDGES_OVER": EDGES_OVERS["all"],
-        "PHASE_EPS": float(PHASE_EPS), "FREE_INF": FREE_INF, "FREE_MARGIN": float(FREE_MARGIN),
+        "MATERIAL_MASK": f"{(1 << MATERIAL_BITS) - 1}u", "PHASE_EPS": float(PHASE_EPS), "FREE_INF": FREE_INF, "FREE_MARGIN": float(FREE_MARGIN),
         "FILL_LINEAR": FILL_MODES["linear"], "FILL_BACKGROUND": FILL_MODES["background"],
         "SAME_SURFACE": float(SAME_SURFACE), "STRETCH_MAX": STRETCH_MAX, "RESAMPLE_SAME_SURFACE": float(RESAMPLE_SAME_SURFACE),
     }

@@ -115,6 +115,8 @@ class TraceResolve:
         self.edges_shown = programs.compute("edges.comp", defines(**dict(edges, EDGES_OVER=EDGES_OVERS["shown"])))
         for prog in (self.prog, self.edges, self.edges_shown):
             set_uniform(prog, "ref_view", np.asarray(cams.rig.ref_views, dtype=np.int32))
+        # edges.comp's test between neighbouring reference pixels, made once per reference pixel
+        self.refedges = programs.compute("refedges.comp", defines(N_REFS=refs, WG_X=EDGES_WG, CREASE_COS=CREASE_COS))
 
     def list_edges(self, gbuffers, dense, cams) -> None:
         """edges.comp: list the holes the hole fill left empty and the silhouette pixels;
@@ -123,6 +125,11 @@ class TraceResolve:
         w, h = cams.rig.view_size
         shown = dense.trace_list.shown
         prog = self.edges if shown is None else self.edges_shown
+        rw, rh = cams.ref_size
+        gbuffers.attributes.bind_to_image(ATTRIBUTE_IMAGE, read=True, write=True)
+        set_uniform(self.refedges, "ref_size", (int(rw), int(rh)))
+        self.refedges.run(math.ceil(rw / EDGES_WG), rh, cams.rig.refs)
+        barrier(self.ctx, "texture", "image")
         set_camera(prog, cams)
         set_uniform(prog, "px_per_unit", float(w / cams.zpp_width))
         set_uniform(prog, "ref_attributes", UNIT_REF_ATTRIBUTES)
@@ -169,4 +176,5 @@ class TraceResolve:
             self.programs.put(self.size_prog)
             self.programs.put(self.edges)
             self.programs.put(self.edges_shown)
+            self.programs.put(self.refedges)
             self.prog = None
