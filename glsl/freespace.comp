@@ -16,11 +16,15 @@
 //   and lists each run of 8 of them (an octet) where any is (the list's count cleared to
 //   0 before);
 // FREE_SPACE_STEP == FREE_SPACE_SIZE: one invocation writes the next step's indirect
-//   dispatch from the count (nothing read back);
+//   dispatch from the count (nothing read back), and FREE_SPACE_ALL's: none, unless more
+//   octets were marked than the list holds (FREE_OCTET_CAPACITY, under the GL's storage-
+//   block size);
 // FREE_SPACE_STEP == FREE_SPACE_PIXELS: an invocation per pixel of the listed octets, four
 //   octets a workgroup (an octet is one 8-lane batch of llvmpipe's on 256-bit vectors: a
 //   workgroup per listed 32-pixel word ran 2.5 lanes for each marked pixel, the knot's
-//   test 0.8 s over 13.9 M lanes).
+//   test 0.8 s over 13.9 M lanes);
+// FREE_SPACE_STEP == FREE_SPACE_ALL: past the list's capacity, the test over every pixel
+//   (a pixel tested twice gets the same answer: the test reads no key).
 const int OCTETS = MASK_WORDS * 4;   // octets of a row (the last ones may lie past its end)
 const uint GROUP_OCTETS = 4u;        // octets a workgroup of FREE_SPACE_PIXELS (WG_X = 32, stages/dense.py)
 layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
@@ -38,10 +42,16 @@ layout(std430, binding = FREE_OCTETS_BUFFER) buffer FreeOctets {
 layout(std430, binding = FREE_ROWS_BUFFER) buffer FreeRows { ivec4 free_rows[]; };   // [v * VIEW_H + y]: free_row_spans
 
 #if FREE_SPACE_STEP == FREE_SPACE_SIZE
-layout(std430, binding = FREE_DISPATCH_BUFFER) writeonly buffer FreeDispatch { uvec4 free_dispatch; };   // x, y, z
+layout(std430, binding = FREE_DISPATCH_BUFFER) writeonly buffer FreeDispatch {
+    uvec4 free_dispatch;   // x, y, z: FREE_SPACE_PIXELS
+    uvec4 all_dispatch;    // x, y, z: FREE_SPACE_ALL
+};
 
 void main() {
-    free_dispatch = uvec4(in_rows((octet_count + GROUP_OCTETS - 1u) / GROUP_OCTETS), 0u);
+    uint listed = min(octet_count, uint(FREE_OCTET_CAPACITY));
+    free_dispatch = uvec4(in_rows((listed + GROUP_OCTETS - 1u) / GROUP_OCTETS), 0u);
+    all_dispatch = octet_count > uint(FREE_OCTET_CAPACITY)
+        ? uvec4((VIEW_W + WG_ALL - 1) / WG_ALL, VIEW_H, N_VIEWS, 0) : uvec4(0u, 1u, 1u, 0u);
 }
 #else
 layout(r32ui, binding = KEY_IMAGE) uniform coherent uimage2DArray dense_keys;
@@ -86,23 +96,29 @@ void main() {
     for (uint k = 0u; k < 4u; ++k) {
         uint byte_bits = (bits >> (8u * k)) & 0xFFu;
         if (byte_bits == 0u) continue;
-        octets[at++] = uvec2(row * uint(OCTETS) + uint(g.x) * 4u + k, byte_bits);
+        if (at < uint(FREE_OCTET_CAPACITY)) octets[at] = uvec2(row * uint(OCTETS) + uint(g.x) * 4u + k, byte_bits);
+        ++at;
     }
 }
 #else
 void main() {
+#if FREE_SPACE_STEP == FREE_SPACE_ALL
+    ivec3 g = ivec3(gl_GlobalInvocationID);
+    if (g.x >= VIEW_W) return;
+#else
     uint e = list_workgroup() * GROUP_OCTETS + gl_LocalInvocationID.x / 8u;
-    if (e >= octet_count) return;
+    if (e >= min(octet_count, uint(FREE_OCTET_CAPACITY))) return;
     uvec2 octet = octets[e];
     uint i = gl_LocalInvocationID.x % 8u;
     if ((octet.y & (1u << i)) == 0u) return;
     uint row = octet.x / uint(OCTETS);
     ivec3 g = ivec3(int(octet.x % uint(OCTETS)) * 8 + int(i), int(row) % VIEW_H, int(row) / VIEW_H);
+#endif
     uint key = imageLoad(dense_keys, g).r;
     uint ranked = ~imageLoad(dense_links, g).r;   // complemented (reproject.comp)
     bool bg_key = key != EMPTY_KEY && key_depth(key) == DEPTH_MAX;
     bool bg_other = ranked != EMPTY_KEY && ranked_depth(ranked) == DEPTH_MAX;
-    if (background_seen(g.z, g.x, g.y)) return;
+    if (!(bg_key || bg_other) || background_seen(g.z, g.x, g.y)) return;
     if (bg_key) imageStore(dense_keys, g, uvec4(UNPROVEN_KEY));
     if (bg_other) imageStore(dense_links, g, uvec4(0u));
 }

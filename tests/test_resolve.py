@@ -315,3 +315,26 @@ def test_reference_edge_flags_match_the_test_they_stand_for(ctx, small_display):
         assert expect.sum() > 100 and (~expect).sum() > 100
     # no pixel flags a neighbour past its row's end
     assert not flags_left[..., 0].any() and not flags_right[..., -1].any()
+
+
+def test_past_the_free_space_lists_capacity_every_pixel_is_tested(ctx, small_display, monkeypatch):
+    """freespace.comp lists the octets (8 pixels) its test must visit, up to what the GL's
+    storage-block size allows; where more are marked, the test runs over every pixel
+    instead (FREE_SPACE_ALL, dispatched only then, sized on the GPU): the same views and
+    the same traced count as with room for all of them."""
+    import hrtgl.stages.dense as dense_mod
+    scene = load_scene(SCENES / "deep.toml")
+    with Renderer(scene, small_display, ctx=ctx, **RIG) as r:
+        roomy = r.views(0)
+        roomy_stats = r.dense_stats()
+        dense = r.method_impl("hrt").dense()
+        marked = int(np.frombuffer(dense.free_octets.read(size=4), np.uint32)[0])
+    assert marked > 100       # the input lists enough octets for the capacity below to cut
+    monkeypatch.setattr(dense_mod, "free_octet_capacity", lambda ctx: 10)
+    with Renderer(scene, small_display, ctx=ctx, **RIG) as r:
+        short = r.views(0)
+        dense = r.method_impl("hrt").dense()
+        assert dense.free_capacity == 10
+        assert int(np.frombuffer(dense.free_octets.read(size=4), np.uint32)[0]) == marked
+        np.testing.assert_array_equal(short, roomy)
+        assert r.dense_stats() == roomy_stats

@@ -61,7 +61,7 @@ SHOWN_PASSES = {"mark": 0, "list": 1}   # shown.comp's SHOWN_PASS values (stages
 HOLEFILL_PASSES = {"rows": 0, "overflow": 1}   # holefill.comp's HOLEFILL_PASS values
 RESOLVE_STEPS = {"size": 0, "rays": 1}   # resolve.comp's RESOLVE_STEP values: size the dispatch, trace
 EMPTYROWS_STEPS = {"mark": 0, "size": 1}   # emptyrows.comp's EMPTYROWS_STEP values: list the rows, size farwarp.comp's dispatch
-FREE_SPACE_STEPS = {"rows": 0, "mark": 1, "size": 2, "pixels": 3}   # freespace.comp's FREE_SPACE_STEP values
+FREE_SPACE_STEPS = {"rows": 0, "mark": 1, "size": 2, "pixels": 3, "all": 4}   # freespace.comp's FREE_SPACE_STEP values
 EDGES_OVERS = {"all": 0, "shown": 1}     # edges.comp's EDGES_OVER values: every dense pixel, the shown list
 # shade_list.comp's SHADE_LIST_STEP values: every shown pixel; list the flagged surface blocks;
 # size the dispatch over them; the pixels of the surface blocks alone
@@ -103,7 +103,7 @@ def defines(**extra) -> dict:
         "UNIT_SHOWN": UNIT_SHOWN, "SHOWN_LIST_BUFFER": SHOWN_LIST_BUFFER, "OVERFLOW_DISPATCH_BUFFER": OVERFLOW_DISPATCH_BUFFER, "FAR_DISPATCH_BUFFER": FAR_DISPATCH_BUFFER,
         "SURFACE_BLOCKS_BUFFER": SURFACE_BLOCKS_BUFFER, "FREE_ROWS_BUFFER": FREE_ROWS_BUFFER, "FREE_OCTETS_BUFFER": FREE_OCTETS_BUFFER, "FREE_DISPATCH_BUFFER": FREE_DISPATCH_BUFFER,
         "FREE_SPACE_ROWS": FREE_SPACE_STEPS["rows"], "FREE_SPACE_MARK": FREE_SPACE_STEPS["mark"], "FREE_SPACE_SIZE": FREE_SPACE_STEPS["size"],
-        "FREE_SPACE_PIXELS": FREE_SPACE_STEPS["pixels"], "FREE_ROW_MARGIN": FREE_ROW_MARGIN, "SURFACE_FLAGS_BUFFER": SURFACE_FLAGS_BUFFER,
+        "FREE_SPACE_PIXELS": FREE_SPACE_STEPS["pixels"], "FREE_SPACE_ALL": FREE_SPACE_STEPS["all"], "FREE_ROW_MARGIN": FREE_ROW_MARGIN, "SURFACE_FLAGS_BUFFER": SURFACE_FLAGS_BUFFER,
         "SURFACE_BLOCK": SURFACE_BLOCK, "SHADE_LIST_SHOWN": SHADE_LIST_STEPS["shown"],
         "SHADE_LIST_COMPACT": SHADE_LIST_STEPS["compact"], "SHADE_LIST_SIZE": SHADE_LIST_STEPS["size"],
         "SHADE_LIST_BLOCKS": SHADE_LIST_STEPS["blocks"], "SHADE_LIST_STEP": SHADE_LIST_STEPS["shown"],

@@ -83,6 +83,12 @@ def key_layout(width: int, refs: int, near: float, far: float) -> KeyLayout:
     return KeyLayout(x_bits, ref_bits, depth_bits)
 
 
+def free_octet_capacity(ctx) -> int:
+    """Octets freespace.comp's list holds at most: what the GL's storage-block size allows
+    (llvmpipe: 128 MiB, 16.8 M octets; past it the test runs over every pixel instead)."""
+    return (int(ctx.info.get("GL_MAX_SHADER_STORAGE_BLOCK_SIZE", 1 << 27)) - 16) // 8
+
+
 def holefill_groups(views: int, view_size) -> int:
     """Workgroups of holefill.comp's passes (rows and overflow): an invocation per dense
     view row, HOLEFILL_WG a workgroup (resolve.comp sizes the overflow pass with it)."""
@@ -149,20 +155,24 @@ class DenseViews:
                                                                           HOLEFILL_PASS=HOLEFILL_PASSES["overflow"])))
                          if trace_list is not None else None)
         self.free_space = free_space
-        self.depthbounds = self.freespace = self.freerows = self.freemark = self.freesize = None
+        self.depthbounds = self.freespace = self.freerows = self.freemark = self.freesize = self.freeall = None
         self.bounds_buffer = self.free_rows = self.free_octets = self.free_dispatch = None
         if free_space or self.far:     # the free-space test and farwarp.comp read the depth bounds
             self.depthbounds = programs.compute("depthbounds.comp", defines(**dict(extra, WG_X=HOLEFILL_WG)))
             self.bounds_buffer = ctx.buffer(reserve=2 * 4 * self.refs * h * self.bounds_stride)
         if free_space:
-            free = dict(extra, WG_X=HOLEFILL_WG, FREE_SPACE_RANKS=min(self.refs, FREE_SPACE_RANKS))
+            octets = self.views * h * 4 * math.ceil(w / 32)   # at most every octet is listed ...
+            self.free_capacity = min(octets, free_octet_capacity(ctx))   # ... but the buffer has a limit
+            free = dict(extra, WG_X=HOLEFILL_WG, FREE_SPACE_RANKS=min(self.refs, FREE_SPACE_RANKS),
+                        FREE_OCTET_CAPACITY=self.free_capacity, WG_ALL=HOLEFILL_WG)
             self.freerows = programs.compute("freespace.comp", defines(**dict(free, FREE_SPACE_STEP=FREE_SPACE_STEPS["rows"])))
             self.freemark = programs.compute("freespace.comp", defines(**dict(free, WG_X=EMPTYROWS_WG, FREE_SPACE_STEP=FREE_SPACE_STEPS["mark"])))
             self.freesize = programs.compute("freespace.comp", defines(**dict(free, WG_X=1, FREE_SPACE_STEP=FREE_SPACE_STEPS["size"])))
             self.freespace = programs.compute("freespace.comp", defines(**dict(free, WG_X=FREE_TEST_WG, FREE_SPACE_STEP=FREE_SPACE_STEPS["pixels"])))
+            self.freeall = programs.compute("freespace.comp", defines(**dict(free, FREE_SPACE_STEP=FREE_SPACE_STEPS["all"])))
             self.free_rows = ctx.buffer(reserve=16 * self.views * h)
-            self.free_octets = ctx.buffer(reserve=16 + 8 * self.views * h * 4 * math.ceil(w / 32))   # at most every octet
-            self.free_dispatch = ctx.buffer(np.array([0, 1, 1, 0], np.uint32).tobytes())
+            self.free_octets = ctx.buffer(reserve=16 + 8 * self.free_capacity)
+            self.free_dispatch = ctx.buffer(np.array([0, 1, 1, 0] * 2, np.uint32).tobytes())
         self.keys = ctx.texture_array((w, h, self.views), 1, dtype="u4")
         self.links = ctx.texture_array((w, h, self.views), 1, dtype="u4")
         for tex in (self.keys, self.links):
@@ -171,7 +181,8 @@ class DenseViews:
         self.ref_of_rank_buffer = ctx.buffer(np.argsort(ranks, axis=1).astype(np.uint32).tobytes())
         self.stats_buffer = ctx.buffer(reserve=8)
         spans = warp_spans(rig.views, rig.ref_views)
-        for prog in (self.reproject, self.reproject_other, self.farwarp, self.freerows, self.freemark, self.freespace):
+        for prog in (self.reproject, self.reproject_other, self.farwarp, self.freerows, self.freemark, self.freespace,
+                     self.freeall):
             if prog is None:
                 continue
             set_uniform(prog, "ref_view", np.asarray(rig.ref_views, dtype=np.int32))
@@ -186,10 +197,10 @@ class DenseViews:
         w, h = self.size
         if self.freespace is not None:
             far = cams.camera.far
-            for prog in (self.freerows, self.freemark, self.freespace):
+            for prog in (self.freerows, self.freemark, self.freespace, self.freeall):
                 set_uniform(prog, "far_depth", float(min(far, far_depth) if far_depth else far))
         for prog in (self.reproject, self.reproject_other, self.farwarp, self.freerows, self.freemark,
-                     self.freespace, self.depthbounds):
+                     self.freespace, self.freeall, self.depthbounds):
             if prog is None:
                 continue
             set_camera(prog, cams)
@@ -245,6 +256,8 @@ class DenseViews:
                 barrier(self.ctx, "command", "storage")
                 self.freespace.run_indirect(self.free_dispatch)
                 barrier(self.ctx, "image")
+                self.freeall.run_indirect(self.free_dispatch, offset=16)   # none unless the list overflowed
+                barrier(self.ctx, "image")
         with timer.stage("holefill"):
             self.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
             self.links.bind_to_image(LINK_IMAGE, read=True, write=True)
@@ -298,7 +311,7 @@ class DenseViews:
         if self.keys is not None:
             self.programs.put(self.reproject)
             for prog in (self.reproject_other, self.emptyrows, self.farsize, self.farwarp, self.depthbounds,
-                         self.freerows, self.freemark, self.freesize, self.freespace, self.overflow):
+                         self.freerows, self.freemark, self.freesize, self.freespace, self.freeall, self.overflow):
                 if prog is not None:
                     self.programs.put(prog)
             self.programs.put(self.holefill)
