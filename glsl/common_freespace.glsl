@@ -125,8 +125,8 @@ bool background_seen(int v, int x, int y) {
 // in x, so each bound is found by bisection; each is then moved FREE_ROW_MARGIN pixels
 // inwards, so that rounding (the same sums compiled twice) can never prove a pixel that
 // ray_free_in would not: those pixels take the whole test. Measured (knot, seed rig):
-// 27 M of the 32 M pixels with a background sample end at these tests, and the pass over
-// every pixel cost 1.2 s, of which the loads of its key and link 0.2 s.
+// 27 M of the 32 M rays the test walked end at these tests, and the test over every
+// pixel cost 1.2 s, of which the loads of its key and link 0.2 s (freespace.comp).
 ivec4 free_row_spans(int v, int y) {
     const ivec4 NONE = ivec4(VIEW_W, -1, -1, VIEW_W);
     int r0 = int(ref_of_rank[v * N_REFS]);
