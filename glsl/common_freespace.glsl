@@ -86,6 +86,14 @@ bool ray_free_in(int r0, int v, int x, int y, inout float t_from, inout float t_
         bool inside = c >= 0 && c < ref_size.x;
         bool free_here = false;
         if (inside) {
+            int s = c / BOUNDS_SUPER_COLS;
+            float s_min = bounds[base + BOUNDS_SUPER_BASE + s];
+            if (s_min >= FREE_INF || s_min > z_far) {      // the rest of this super-block is free
+                int last = step > 0 ? s * BOUNDS_SUPER_COLS + BOUNDS_SUPER_COLS - 1 : s * BOUNDS_SUPER_COLS;
+                if ((c1 - last) * step <= 0) return true;
+                c = last + step;
+                continue;
+            }
             int b = c / BOUNDS_BLOCK;
             float b_min = bounds[base + 2 + b];
             if (b_min >= FREE_INF || b_min > z_far) {      // the rest of this block is free

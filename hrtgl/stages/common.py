@@ -69,6 +69,7 @@ SHADE_LIST_STEPS = {"shown": 0, "compact": 1, "size": 2, "blocks": 3}
 SURFACE_BLOCK = 64   # shown-list entries per surface block (shade_list.comp: a workgroup each)
 HOLEFILL_WG = 64
 BOUNDS_BLOCK = 16  # reference columns per block minimum of the free-space test
+BOUNDS_SUPER = 16  # blocks per super-block minimum (the walk's second level of skips)
 MATERIAL_BITS = 30   # of a G-buffer attribute's z (common_gbuffer.glsl): the two above are refedges.comp's
 FREE_INF = 3.0e38  # the view depth the free-space test gives "nothing drawn"
 FREE_SPACE_RANKS = 2  # references the free-space test asks per view: the bracketing pair (nearer first)

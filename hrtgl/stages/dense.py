@@ -19,7 +19,7 @@ import numpy as np
 from .. import gl
 from ..cameras import warp_spans
 from ..errors import HrtglError
-from .common import (RESOLVE_MODES, BOUNDS_BLOCK, BOUNDS_BUFFER, CRACK_SURFACE, EMPTYROWS_STEPS, FAR_DISPATCH_BUFFER, FILL_MODES, FREE_DISPATCH_BUFFER, FREE_ROWS_BUFFER, FREE_OCTETS_BUFFER, FREE_SPACE_RANKS, FREE_SPACE_STEPS, HOLEFILL_PASSES, HOLEFILL_WG, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, REF_OF_RANK_BUFFER, REPROJECT_WG,
+from .common import (RESOLVE_MODES, BOUNDS_BLOCK, BOUNDS_SUPER, BOUNDS_BUFFER, CRACK_SURFACE, EMPTYROWS_STEPS, FAR_DISPATCH_BUFFER, FILL_MODES, FREE_DISPATCH_BUFFER, FREE_ROWS_BUFFER, FREE_OCTETS_BUFFER, FREE_SPACE_RANKS, FREE_SPACE_STEPS, HOLEFILL_PASSES, HOLEFILL_WG, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, REF_OF_RANK_BUFFER, REPROJECT_WG,
                      STATS_BUFFER, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_DEPTH, barrier, defines, run_groups,
                      set_camera, set_uniform)
 
@@ -126,8 +126,11 @@ class DenseViews:
                      MASK_WORDS=math.ceil(w / 32), FAR_ROWS_BUFFER=FAR_ROWS_BUFFER,
                      WG_X=REPROJECT_WG[0], WG_Y=REPROJECT_WG[1], **layout.defines())
         # references are at most twice the view width (cameras.guard_pixels caps the guard band)
-        self.bounds_stride = 2 + math.ceil(2 * w / BOUNDS_BLOCK) + 1   # row min, first drawn column, block mins
-        extra.update(BOUNDS_BLOCK=BOUNDS_BLOCK, BOUNDS_STRIDE=self.bounds_stride,
+        # row min, first drawn column, block mins, super-block mins
+        blocks = math.ceil(2 * w / BOUNDS_BLOCK)
+        self.bounds_stride = 2 + blocks + math.ceil(blocks / BOUNDS_SUPER) + 1
+        extra.update(BOUNDS_BLOCK=BOUNDS_BLOCK, BOUNDS_STRIDE=self.bounds_stride, BOUNDS_SUPER_COLS=BOUNDS_SUPER * BOUNDS_BLOCK,
+                     BOUNDS_SUPER_BASE=2 + blocks,
                      BOUNDS_MAX_BASE=self.refs * h * self.bounds_stride)   # then the block maxima
         # the farther references, for what the bracketing pair leaves empty; not with the
         # trace, where holefill.comp traces every pixel such a sample would fill (the target
