@@ -126,9 +126,10 @@ class DenseViews:
                      MASK_WORDS=math.ceil(w / 32), FAR_ROWS_BUFFER=FAR_ROWS_BUFFER,
                      WG_X=REPROJECT_WG[0], WG_Y=REPROJECT_WG[1], **layout.defines())
         # references are at most twice the view width (cameras.guard_pixels caps the guard band)
-        # row min, first drawn column, block mins, super-block mins
-        blocks = math.ceil(2 * w / BOUNDS_BLOCK)
-        self.bounds_stride = 2 + blocks + math.ceil(blocks / BOUNDS_SUPER) + 1
+        # row min, first drawn column, block mins, super-block mins; references are at most
+        # 2 w + BOUNDS_BLOCK wide (_depth_bounds refuses wider), so one block more than 2 w holds
+        blocks = math.ceil(2 * w / BOUNDS_BLOCK) + 1
+        self.bounds_stride = 2 + blocks + math.ceil(blocks / BOUNDS_SUPER)
         extra.update(BOUNDS_BLOCK=BOUNDS_BLOCK, BOUNDS_STRIDE=self.bounds_stride, BOUNDS_SUPER_COLS=BOUNDS_SUPER * BOUNDS_BLOCK,
                      BOUNDS_SUPER_BASE=2 + blocks,
                      BOUNDS_MAX_BASE=self.refs * h * self.bounds_stride)   # then the block maxima
