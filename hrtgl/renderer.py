@@ -39,7 +39,8 @@ class Renderer:
     refs, zero_parallax, viewing_angle, spacing, view_size (see resolve_rig).
     ``warp_refs``: which references may serve a dense view: 1 the nearer of the two
     that bracket it, 2 the bracketing pair, more (the default: all) also the farther
-    ones, for the pixels the pair leaves without a sample (stages/dense.py). ``panel_pass``: how methods that read dense views (hrt,
+    ones, for the pixels the pair leaves without a sample (stages/dense.py; with
+    ``resolve='trace'`` those pixels are traced, so the farther ones are not warped). ``panel_pass``: how methods that read dense views (hrt,
     dibr) make the panel: 'fused' (shade and interleave in one pass), 'two-pass'
     (shade every view pixel once, then interleave) or 'auto' (the cheaper for the
     rig by the measured cost model, stages/shade.py choose_panel_pass); the panels
