@@ -30,7 +30,7 @@
 // Needs: common_camera.glsl, common_gbuffer.glsl, ref_depth, ref_view, px_per_unit, far_depth and
 // the bounds buffer.
 
-layout(std430, binding = BOUNDS_BUFFER) readonly buffer Bounds { float bounds[]; };  // [(ref * VIEW_H + y) * BOUNDS_STRIDE]: row min, first drawn column, block mins (depthbounds.comp)
+layout(std430, binding = BOUNDS_BUFFER) readonly buffer Bounds { float bounds[]; };  // [(ref * VIEW_H + y) * BOUNDS_STRIDE]: row min, first drawn column, block mins, super-block mins from BOUNDS_SUPER_BASE (depthbounds.comp)
 
 float ref_z(int r, int col, int y) {
     float d = texelFetch(ref_depth, ivec3(col, y, r), 0).r;

@@ -25,8 +25,10 @@
 //   test 0.8 s over 13.9 M lanes);
 // FREE_SPACE_STEP == FREE_SPACE_ALL: past the list's capacity, the test over every pixel
 //   (a pixel tested twice gets the same answer: the test reads no key).
-const int OCTETS = MASK_WORDS * 4;   // octets of a row (the last ones may lie past its end)
-const uint GROUP_OCTETS = 4u;        // octets a workgroup of FREE_SPACE_PIXELS (WG_X = 32, stages/dense.py)
+// FREE_OCTET pixels an octet (a byte of a mask word), ROW_OCTETS a row (the last ones may
+// lie past its end), GROUP_OCTETS a workgroup of FREE_SPACE_PIXELS (stages/dense.py)
+const uint WORD_OCTETS = 32u / uint(FREE_OCTET);
+const uint OCTET_BITS = (1u << uint(FREE_OCTET)) - 1u;
 layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 
 #include "common_keys.glsl"
@@ -37,7 +39,7 @@ layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 layout(std430, binding = FREE_OCTETS_BUFFER) buffer FreeOctets {
     uint octet_count;
     uint pad0, pad1, pad2;
-    uvec2 octets[];   // ((v * VIEW_H + y) * OCTETS + x / 8, the marked pixels' bits x % 8)
+    uvec2 octets[];   // ((v * VIEW_H + y) * ROW_OCTETS + x / FREE_OCTET, the marked pixels' bits x % FREE_OCTET)
 };
 layout(std430, binding = FREE_ROWS_BUFFER) buffer FreeRows { ivec4 free_rows[]; };   // [v * VIEW_H + y]: free_row_spans
 
@@ -49,7 +51,7 @@ layout(std430, binding = FREE_DISPATCH_BUFFER) writeonly buffer FreeDispatch {
 
 void main() {
     uint listed = min(octet_count, uint(FREE_OCTET_CAPACITY));
-    free_dispatch = uvec4(in_rows((listed + GROUP_OCTETS - 1u) / GROUP_OCTETS), 0u);
+    free_dispatch = uvec4(in_rows((listed + uint(GROUP_OCTETS) - 1u) / uint(GROUP_OCTETS)), 0u);
     all_dispatch = octet_count > uint(FREE_OCTET_CAPACITY)
         ? uvec4((VIEW_W + WG_ALL - 1) / WG_ALL, VIEW_H, N_VIEWS, 0) : uvec4(0u, 1u, 1u, 0u);
 }
@@ -91,12 +93,12 @@ void main() {
     }
     if (bits == 0u) return;
     uint n = 0u;
-    for (uint k = 0u; k < 4u; ++k) n += ((bits >> (8u * k)) & 0xFFu) != 0u ? 1u : 0u;
+    for (uint k = 0u; k < WORD_OCTETS; ++k) n += ((bits >> (uint(FREE_OCTET) * k)) & OCTET_BITS) != 0u ? 1u : 0u;
     uint at = atomicAdd(octet_count, n);
-    for (uint k = 0u; k < 4u; ++k) {
-        uint byte_bits = (bits >> (8u * k)) & 0xFFu;
+    for (uint k = 0u; k < WORD_OCTETS; ++k) {
+        uint byte_bits = (bits >> (uint(FREE_OCTET) * k)) & OCTET_BITS;
         if (byte_bits == 0u) continue;
-        if (at < uint(FREE_OCTET_CAPACITY)) octets[at] = uvec2(row * uint(OCTETS) + uint(g.x) * 4u + k, byte_bits);
+        if (at < uint(FREE_OCTET_CAPACITY)) octets[at] = uvec2(row * uint(ROW_OCTETS) + uint(g.x) * WORD_OCTETS + k, byte_bits);
         ++at;
     }
 }
@@ -106,13 +108,13 @@ void main() {
     ivec3 g = ivec3(gl_GlobalInvocationID);
     if (g.x >= VIEW_W) return;
 #else
-    uint e = list_workgroup() * GROUP_OCTETS + gl_LocalInvocationID.x / 8u;
+    uint e = list_workgroup() * uint(GROUP_OCTETS) + gl_LocalInvocationID.x / uint(FREE_OCTET);
     if (e >= min(octet_count, uint(FREE_OCTET_CAPACITY))) return;
     uvec2 octet = octets[e];
-    uint i = gl_LocalInvocationID.x % 8u;
+    uint i = gl_LocalInvocationID.x % uint(FREE_OCTET);
     if ((octet.y & (1u << i)) == 0u) return;
-    uint row = octet.x / uint(OCTETS);
-    ivec3 g = ivec3(int(octet.x % uint(OCTETS)) * 8 + int(i), int(row) % VIEW_H, int(row) / VIEW_H);
+    uint row = octet.x / uint(ROW_OCTETS);
+    ivec3 g = ivec3(int(octet.x % uint(ROW_OCTETS)) * FREE_OCTET + int(i), int(row) % VIEW_H, int(row) / VIEW_H);
 #endif
     uint key = imageLoad(dense_keys, g).r;
     uint ranked = ~imageLoad(dense_links, g).r;   // complemented (reproject.comp)

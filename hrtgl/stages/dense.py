@@ -29,7 +29,8 @@ MIN_SEPARATION = 1e-3  # surfaces this fraction of the depth range apart must ne
 MAX_DEPTH_BITS = 20    # float32 log() resolves ~1e-7 of the log range: finer bins would be noise
 FAR_ROWS_BUFFER = 7    # emptyrows.comp -> farwarp.comp: the target pixels the bracketing pair left empty
 EMPTYROWS_WG = 32      # invocations of 32 pixels each: a 1024-pixel row per workgroup
-FREE_TEST_WG = 32     # freespace.comp's test: four octets of 8 pixels a workgroup (its GROUP_OCTETS)
+FREE_OCTET = 8        # pixels of an octet (freespace.comp's list entry): one llvmpipe batch on 256-bit vectors
+FREE_TEST_OCTETS = 4  # octets a workgroup of freespace.comp's test
 FARWARP_WG = 16       # a workgroup per listed row: few invocations, each over several blocks
 
 
@@ -120,10 +121,11 @@ class DenseViews:
         w, h = self.size
         cam = cams.camera
         self.warp_refs = min(self.refs, warp_refs or self.refs)
+        self.mask_words = math.ceil(w / 32)   # 32-pixel words of a row (emptyrows.comp, freespace.comp)
         extra = dict(N_REFS=self.refs, WARP_REFS=self.warp_refs, N_VIEWS=self.views, VIEW_W=w, VIEW_H=h, FILL_MODE=FILL_MODES[fill],
                      SAME_SURFACE_BINS=same_surface_bins(layout, cam.near, cam.far, SAME_SURFACE),
                      CRACK_SURFACE_BINS=same_surface_bins(layout, cam.near, cam.far, CRACK_SURFACE),
-                     MASK_WORDS=math.ceil(w / 32), FAR_ROWS_BUFFER=FAR_ROWS_BUFFER,
+                     MASK_WORDS=self.mask_words, FAR_ROWS_BUFFER=FAR_ROWS_BUFFER,
                      WG_X=REPROJECT_WG[0], WG_Y=REPROJECT_WG[1], **layout.defines())
         # references are at most twice the view width (cameras.guard_pixels caps the guard band)
         # row min, first drawn column, block mins, super-block mins; references are at most
@@ -149,7 +151,7 @@ class DenseViews:
                                                                            EMPTYROWS_STEP=EMPTYROWS_STEPS["size"])))
             self.far_dispatch = ctx.buffer(np.array([0, 1, 1, 0], np.uint32).tobytes())
             self.farwarp = programs.compute("farwarp.comp", defines(**dict(extra, WG_X=FARWARP_WG, WG_Y=1)))
-            self.far_rows = ctx.buffer(reserve=4 * (1 + (3 + math.ceil(w / 32)) * self.views * h))
+            self.far_rows = ctx.buffer(reserve=4 * (1 + (3 + self.mask_words) * self.views * h))
         self.trace_list = trace_list
         trace = (dict(RESOLVE_MODE=RESOLVE_MODES["trace"], **trace_list.defines()) if trace_list is not None
                  else dict(RESOLVE_MODE=RESOLVE_MODES["fill"]))
@@ -165,18 +167,22 @@ class DenseViews:
             self.depthbounds = programs.compute("depthbounds.comp", defines(**dict(extra, WG_X=HOLEFILL_WG)))
             self.bounds_buffer = ctx.buffer(reserve=2 * 4 * self.refs * h * self.bounds_stride)
         if free_space:
-            octets = self.views * h * 4 * math.ceil(w / 32)   # at most every octet is listed ...
-            self.free_capacity = min(octets, free_octet_capacity(ctx))   # ... but the buffer has a limit
+            row_octets = self.mask_words * (32 // FREE_OCTET)
+            # at most every octet is listed, but the buffer has a limit
+            self.free_capacity = min(self.views * h * row_octets, free_octet_capacity(ctx))
             free = dict(extra, WG_X=HOLEFILL_WG, FREE_SPACE_RANKS=min(self.refs, FREE_SPACE_RANKS),
-                        FREE_OCTET_CAPACITY=self.free_capacity, WG_ALL=HOLEFILL_WG)
+                        FREE_OCTET_CAPACITY=self.free_capacity, WG_ALL=HOLEFILL_WG, FREE_OCTET=FREE_OCTET,
+                        ROW_OCTETS=row_octets, GROUP_OCTETS=FREE_TEST_OCTETS)
             self.freerows = programs.compute("freespace.comp", defines(**dict(free, FREE_SPACE_STEP=FREE_SPACE_STEPS["rows"])))
             self.freemark = programs.compute("freespace.comp", defines(**dict(free, WG_X=EMPTYROWS_WG, FREE_SPACE_STEP=FREE_SPACE_STEPS["mark"])))
             self.freesize = programs.compute("freespace.comp", defines(**dict(free, WG_X=1, FREE_SPACE_STEP=FREE_SPACE_STEPS["size"])))
-            self.freespace = programs.compute("freespace.comp", defines(**dict(free, WG_X=FREE_TEST_WG, FREE_SPACE_STEP=FREE_SPACE_STEPS["pixels"])))
+            self.freespace = programs.compute("freespace.comp", defines(**dict(free, WG_X=FREE_OCTET * FREE_TEST_OCTETS, FREE_SPACE_STEP=FREE_SPACE_STEPS["pixels"])))
             self.freeall = programs.compute("freespace.comp", defines(**dict(free, FREE_SPACE_STEP=FREE_SPACE_STEPS["all"])))
             self.free_rows = ctx.buffer(reserve=16 * self.views * h)
             self.free_octets = ctx.buffer(reserve=16 + 8 * self.free_capacity)
             self.free_dispatch = ctx.buffer(np.array([0, 1, 1, 0] * 2, np.uint32).tobytes())
+        # the free-space programs that read the test's uniforms (camera, ref_view, far_depth)
+        self.free_tests = tuple(p for p in (self.freerows, self.freemark, self.freespace, self.freeall) if p is not None)
         self.keys = ctx.texture_array((w, h, self.views), 1, dtype="u4")
         self.links = ctx.texture_array((w, h, self.views), 1, dtype="u4")
         for tex in (self.keys, self.links):
@@ -185,8 +191,7 @@ class DenseViews:
         self.ref_of_rank_buffer = ctx.buffer(np.argsort(ranks, axis=1).astype(np.uint32).tobytes())
         self.stats_buffer = ctx.buffer(reserve=8)
         spans = warp_spans(rig.views, rig.ref_views)
-        for prog in (self.reproject, self.reproject_other, self.farwarp, self.freerows, self.freemark, self.freespace,
-                     self.freeall):
+        for prog in (self.reproject, self.reproject_other, self.farwarp, *self.free_tests):
             if prog is None:
                 continue
             set_uniform(prog, "ref_view", np.asarray(rig.ref_views, dtype=np.int32))
@@ -201,10 +206,9 @@ class DenseViews:
         w, h = self.size
         if self.freespace is not None:
             far = cams.camera.far
-            for prog in (self.freerows, self.freemark, self.freespace, self.freeall):
+            for prog in self.free_tests:
                 set_uniform(prog, "far_depth", float(min(far, far_depth) if far_depth else far))
-        for prog in (self.reproject, self.reproject_other, self.farwarp, self.freerows, self.freemark,
-                     self.freespace, self.freeall, self.depthbounds):
+        for prog in (self.reproject, self.reproject_other, self.farwarp, *self.free_tests, self.depthbounds):
             if prog is None:
                 continue
             set_camera(prog, cams)
@@ -229,7 +233,7 @@ class DenseViews:
             bounds_done = False
             if self.far:
                 self.far_rows.bind_to_storage_buffer(FAR_ROWS_BUFFER)
-                self.emptyrows.run(math.ceil(math.ceil(w / 32) / EMPTYROWS_WG), h, self.views)
+                self.emptyrows.run(math.ceil(self.mask_words / EMPTYROWS_WG), h, self.views)
                 barrier(self.ctx, "storage")
                 # farwarp.comp's dispatch sized on the GPU from the rows listed (none: no
                 # workgroups): the frame reads no count back
@@ -253,7 +257,7 @@ class DenseViews:
                 self.free_octets.bind_to_storage_buffer(FREE_OCTETS_BUFFER)
                 run_groups(self.freerows, holefill_groups(self.views, self.size))   # a row each, as the hole fill
                 barrier(self.ctx, "storage")
-                self.freemark.run(math.ceil(math.ceil(w / 32) / EMPTYROWS_WG), h, self.views)
+                self.freemark.run(math.ceil(self.mask_words / EMPTYROWS_WG), h, self.views)
                 barrier(self.ctx, "storage")
                 self.free_dispatch.bind_to_storage_buffer(FREE_DISPATCH_BUFFER)
                 self.freesize.run(1, 1, 1)

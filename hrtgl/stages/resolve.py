@@ -106,7 +106,7 @@ class TraceResolve:
         self.prog = programs.compute("resolve.comp", defines(**dict(trace, RESOLVE_STEP=RESOLVE_STEPS["rays"])))
         self.size_prog = programs.compute("resolve.comp", defines(**dict(trace, WG_X=1, RESOLVE_STEP=RESOLVE_STEPS["size"])))
         near, far = cams.camera.near, cams.camera.far
-        edges = dict(N_REFS=refs, WG_X=EDGES_WG, VIEW_W=w, VIEW_H=h, SAME_CENTRE=SAME_CENTRE, CREASE_COS=CREASE_COS,
+        edges = dict(N_REFS=refs, WG_X=EDGES_WG, VIEW_W=w, VIEW_H=h, SAME_CENTRE=SAME_CENTRE,
                      SANDWICH_REACH=SANDWICH_REACH, SAME_SURFACE_BINS=same_surface_bins(layout, near, far, SAME_SURFACE),
                      CRACK_SURFACE_BINS=same_surface_bins(layout, near, far, CRACK_SURFACE),
                      **layout.defines(), **trace_list.defines())
