@@ -47,8 +47,9 @@ void main() {
     if (panel_px.x >= panel_size.x || panel_px.y >= panel_size.y) return;
     int l = panel_size.y - 1 - panel_px.y;   // Eq. 11 counts rows from the top
     vec3 rgb;
+    ivec3 views = subpixel_views(panel_px.x, l);
     for (int i = 0; i < 3; ++i) {
-        int view = subpixel_view(3 * panel_px.x + i, l);
+        int view = views[i];
         rgb[i] = shade_pixel(view, subpixel_source(panel_px, i, view_size))[i];
     }
     imageStore(panel_image, panel_px, vec4(rgb, 1.0));

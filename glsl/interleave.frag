@@ -11,8 +11,9 @@ void main() {
     ivec2 panel_px = ivec2(gl_FragCoord.xy);
     int l = panel_size.y - 1 - panel_px.y;
     vec3 rgb;
+    ivec3 views = subpixel_views(panel_px.x, l);
     for (int i = 0; i < 3; ++i) {
-        int view = subpixel_view(3 * panel_px.x + i, l);
+        int view = views[i];
         rgb[i] = texelFetch(view_colors, ivec3(subpixel_source(panel_px, i, view_size), view), 0)[i];
     }
     frag_color = vec4(rgb, 1.0);

@@ -21,8 +21,9 @@ void main() {
     ivec2 panel_px = ivec2(gl_GlobalInvocationID.xy);
     if (panel_px.x >= panel_size.x) return;
     int l = panel_size.y - 1 - panel_px.y;
+    ivec3 views = subpixel_views(panel_px.x, l);
     for (int i = 0; i < 3; ++i) {
-        int view = subpixel_view(3 * panel_px.x + i, l);
+        int view = views[i];
         imageStore(shown, ivec3(subpixel_source(panel_px, i, view_size), view), uvec4(1u));
     }
 }

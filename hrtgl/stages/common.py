@@ -21,8 +21,6 @@ from ..viewmap import EPS as PHASE_EPS
 VIEW_BUFFER = 0
 RANK_BUFFER = 1
 REF_OF_RANK_BUFFER = 2
-COL_PHASE_BUFFER = 3
-ROW_PHASE_BUFFER = 4
 STATS_BUFFER = 5
 BOUNDS_BUFFER = 6
 MATERIAL_BUFFER = 7
@@ -50,6 +48,7 @@ UNIT_DENSE_KEYS = 3
 UNIT_DENSE_LINKS = 4
 UNIT_SHOWN = 2        # the shown-sample mask (stages/shown.py), read where the trace is listed
 UNIT_VIEW_COLORS = 5
+UNIT_PANEL_PHASES = 7   # stage 4's phase tables (stages/interleave.py PanelMap)
 UNIT_DIFFUSE_MAP = 6   # a textured part's base colour (HAS_DIFFUSE_TEXTURE programs)
 UNIT_REF_COLOR = 6  # DIBR: the shaded reference views
 UNIT_HIT_TEXTURES = 8   # 8 .. 8 + HIT_TEXTURE_LIMIT - 1: the textures of traced hits (stages/trace.py)
@@ -97,7 +96,6 @@ def defines(**extra) -> dict:
     """The defines every program gets, plus stage-specific ones."""
     d = {
         "VIEW_BUFFER": VIEW_BUFFER, "RANK_BUFFER": RANK_BUFFER, "REF_OF_RANK_BUFFER": REF_OF_RANK_BUFFER,
-        "COL_PHASE_BUFFER": COL_PHASE_BUFFER, "ROW_PHASE_BUFFER": ROW_PHASE_BUFFER,
         "STATS_BUFFER": STATS_BUFFER, "BOUNDS_BUFFER": BOUNDS_BUFFER, "MATERIAL_BUFFER": MATERIAL_BUFFER,
         "TRACE_LIST_BUFFER": TRACE_LIST_BUFFER, "SLOT_MATERIAL_BUFFER": SLOT_MATERIAL_BUFFER, "SLOT_UV_BUFFER": SLOT_UV_BUFFER,
         "ATTRIBUTE_IMAGE": ATTRIBUTE_IMAGE, "RESOLVE_FILL": RESOLVE_MODES["fill"], "RESOLVE_TRACE": RESOLVE_MODES["trace"], "KEY_IMAGE": KEY_IMAGE, "LINK_IMAGE": LINK_IMAGE,

@@ -1,39 +1,44 @@
 """Stage 4: the subpixel -> view map (Eq. 11) on the GPU, and interleaving of colour views.
 
-The map's tables (hrtgl/viewmap.py) are uploaded once per display; the fused
+The map's tables (hrtgl/viewmap.py) are uploaded once per display, as one texture; the fused
 HRT pass (shade.py) and the colour interleave pass here both read them
 through glsl/common_interleave.glsl. PanelTarget is the offscreen panel that
 the Renderer and the quilt interleaver draw into and read back.
 """
 from __future__ import annotations
 
+import moderngl
 import numpy as np
 
 from ..gl import release_framebuffer
-from .common import COL_PHASE_BUFFER, ROW_PHASE_BUFFER, UNIT_VIEW_COLORS, defines, set_uniform
+from .common import UNIT_PANEL_PHASES, UNIT_VIEW_COLORS, defines, set_uniform
 
 
 class PanelMap:
-    """The display's phase tables as storage buffers, plus the uniforms that go with them."""
+    """The display's phase tables as one texture (glsl/common_interleave.glsl), plus the
+    uniforms that go with them."""
 
     def __init__(self, ctx, display):
         self.display = display
         col, row = display.phase_tables()
-        self.col = ctx.buffer(col.astype(np.float32).tobytes())
-        self.row = ctx.buffer(row.astype(np.float32).tobytes())
+        w, h = display.size
+        table = np.zeros((2, max(w, h), 3), dtype=np.float32)
+        table[0, :w] = col.astype(np.float32).reshape(w, 3)   # panel column x: its 3 subpixels
+        table[1, :h, 0] = row.astype(np.float32)
+        self.texture = ctx.texture((table.shape[1], 2), 3, table.tobytes(), dtype="f4")
+        self.texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
 
     def bind(self, prog, n_views: int) -> None:
-        self.col.bind_to_storage_buffer(COL_PHASE_BUFFER)
-        self.row.bind_to_storage_buffer(ROW_PHASE_BUFFER)
+        self.texture.use(UNIT_PANEL_PHASES)
+        set_uniform(prog, "panel_phases", UNIT_PANEL_PHASES)
         set_uniform(prog, "panel_size", self.display.size)
         set_uniform(prog, "panel_views", int(n_views))
         set_uniform(prog, "invert_views", bool(self.display.invert))
 
     def release(self):
-        if self.col is not None:
-            self.col.release()
-            self.row.release()
-            self.col = self.row = None
+        if self.texture is not None:
+            self.texture.release()
+            self.texture = None
 
 
 class PanelTarget:
