@@ -18,7 +18,9 @@
 //   DensePartner b = dense_partner(k, view, px, za);    B given A's view depth
 //   DenseLookup q = dense_weights(k, b, za, zb, b_drawn);
 // Branch-free on purpose: llvmpipe runs a rarely-taken branch holding texture fetches
-// slower than the fetches themselves.
+// slower than the fetches themselves. The reference and view sizes are defines (REF_W,
+// REF_H, VIEW_W, VIEW_H: stages/shade.py): llvmpipe divides by a constant with multiplies,
+// by a uniform one lane at a time (the knot's shading at the seed rig: 1,619 -> 1,510 ms).
 #include "common_keys.glsl"
 #include "common_trace.glsl"
 #include "common_gbuffer.glsl"
@@ -59,7 +61,7 @@ DenseKeys dense_keys_at(int view, ivec2 px) {
     uint link = texelFetch(dense_links, ivec3(px, view), 0).r;
     k.bg = key_depth(key) == DEPTH_MAX;
     k.traced = key_traced(key);
-    k.a = k.traced ? traced_sample_at(link, ref_size) : ivec3(min(int(key_x(key)), ref_size.x - 1), px.y, key_ref(key));
+    k.a = k.traced ? traced_sample_at(link, ivec2(REF_W, REF_H)) : ivec3(min(int(key_x(key)), ref_size.x - 1), px.y, key_ref(key));
 #if HOLE_LINKS
     k.hole = link != 0u && !k.traced;
     uint key_b = texelFetch(dense_keys, ivec3(px.x + (k.hole ? int(link) >> 16 : 0), px.y, view), 0).r;

@@ -28,9 +28,16 @@
 // A per-row, per-block minimum of the references' depth (depthbounds.comp) skips the
 // blocks that are all farther. A ray leaving the reference's frame is not proven.
 // Needs: common_camera.glsl, common_gbuffer.glsl, ref_depth, ref_view, px_per_unit, far_depth and
-// the bounds buffer.
+// the bounds.
 
-layout(std430, binding = BOUNDS_BUFFER) readonly buffer Bounds { float bounds[]; };  // [(ref * VIEW_H + y) * BOUNDS_STRIDE]: row min, first drawn column, block mins, super-block mins from BOUNDS_SUPER_BASE (depthbounds.comp)
+// The depth bounds (depthbounds.comp) at [(ref * VIEW_H + y) * BOUNDS_STRIDE]: row min, first
+// drawn column, block mins, super-block mins from BOUNDS_SUPER_BASE; read as a buffer
+// texture (stages/dense.py): the walk's loads differ across lanes, and on llvmpipe a
+// storage-buffer load is then a loop over the lanes, a texel fetch one gather (seed rig,
+// alternating processes: deep's free_space 3,588 / 3,785 -> 3,355 / 3,315 ms, the knot's
+// the same, 1,080 ms).
+layout(binding = UNIT_DEPTH_BOUNDS) uniform samplerBuffer depth_bounds;   // (moderngl sets no samplerBuffer uniform)
+float bounds_at(int i) { return texelFetch(depth_bounds, i).r; }
 
 float ref_z(int r, int col, int y) {
     float d = texelFetch(ref_depth, ivec3(col, y, r), 0).r;
@@ -62,7 +69,7 @@ bool ray_free_in(int r0, int v, int x, int y, inout float t_from, inout float t_
         if (c >= 0 && c < ref_size.x) return ref_z(r0, c, y) >= FREE_INF;
     }
     int base = (r0 * VIEW_H + y) * BOUNDS_STRIDE;
-    float z_lo = bounds[base];                              // nearer than this: free in r0
+    float z_lo = bounds_at(base);                              // nearer than this: free in r0
     float t_hi = min(z_lo >= FREE_INF ? 0.0 : zero_parallax / z_lo, t_to);
     // farther than every surface of the scene: empty. (Not the farthest surface this
     // reference sees in the row: the far inside of a ring, seen through it by the target
@@ -74,7 +81,7 @@ bool ray_free_in(int r0, int v, int x, int y, inout float t_from, inout float t_
     // no surface in that stretch of the row: all of it is free (the walk would say so, block by block)
     int lo_c = min(c0, c1), hi_c = max(c0, c1);
     if (lo_c >= 0 && hi_c < ref_size.x
-            && (hi_c < int(bounds[base + 1]) || lo_c > int(bounds[BOUNDS_MAX_BASE + base + 1]))) return true;
+            && (hi_c < int(bounds_at(base + 1)) || lo_c > int(bounds_at(BOUNDS_MAX_BASE + base + 1)))) return true;
     int step = c1 >= c0 ? 1 : -1;
     int c = c0;
     for (int n = 0; n <= 2 * ref_size.x; ++n) {
@@ -87,7 +94,7 @@ bool ray_free_in(int r0, int v, int x, int y, inout float t_from, inout float t_
         bool free_here = false;
         if (inside) {
             int s = c / BOUNDS_SUPER_COLS;
-            float s_min = bounds[base + BOUNDS_SUPER_BASE + s];
+            float s_min = bounds_at(base + BOUNDS_SUPER_BASE + s);
             if (s_min >= FREE_INF || s_min > z_far) {      // the rest of this super-block is free
                 int last = step > 0 ? s * BOUNDS_SUPER_COLS + BOUNDS_SUPER_COLS - 1 : s * BOUNDS_SUPER_COLS;
                 if ((c1 - last) * step <= 0) return true;
@@ -95,7 +102,7 @@ bool ray_free_in(int r0, int v, int x, int y, inout float t_from, inout float t_
                 continue;
             }
             int b = c / BOUNDS_BLOCK;
-            float b_min = bounds[base + 2 + b];
+            float b_min = bounds_at(base + 2 + b);
             if (b_min >= FREE_INF || b_min > z_far) {      // the rest of this block is free
                 int last = step > 0 ? b * BOUNDS_BLOCK + BOUNDS_BLOCK - 1 : b * BOUNDS_BLOCK;
                 if ((c1 - last) * step <= 0) return true;
@@ -141,11 +148,11 @@ ivec4 free_row_spans(int v, int y) {
     float D = ray_d(r0, v);
     if (abs(D) < 1e-6) return NONE;   // ray_free_in reads the pixel's own column
     int base = (r0 * VIEW_H + y) * BOUNDS_STRIDE;
-    float z_lo = bounds[base];
+    float z_lo = bounds_at(base);
     float t_hi = min(z_lo >= FREE_INF ? 0.0 : zero_parallax / z_lo, FREE_INF);
     float t_lo = max(z_lo >= FREE_INF ? 0.0 : zero_parallax / far_depth, 0.0);
     if (t_lo > t_hi) return ivec4(0, VIEW_W - 1, VIEW_W - 1, 0);   // every ray is free there
-    int first = int(bounds[base + 1]), last = int(bounds[BOUNDS_MAX_BASE + base + 1]);
+    int first = int(bounds_at(base + 1)), last = int(bounds_at(BOUNDS_MAX_BASE + base + 1));
     // first x (0 .. VIEW_W) where each nondecreasing condition holds
     int bound[4];
     for (int k = 0; k < 4; ++k) {

@@ -88,6 +88,7 @@ def _gl():
             "glReadBuffer": (None, [u]),
             "glReadPixels": (None, [i, i, i, i, u, u, p]),
             "glCopyImageSubData": (None, [u, u, i, i, i, i, u, u, i, i, i, i, i, i, i]),
+            "glTexBuffer": (None, [u, u, u]),
         }
         for fname, (res, args) in sig.items():
             fn = getattr(_lib, fname)
@@ -152,6 +153,35 @@ def bind_texture_array(unit: int, glo: int) -> None:
     g = _gl()
     g.glActiveTexture(GL_TEXTURE0 + unit)
     g.glBindTexture(GL_TEXTURE_2D_ARRAY, glo)
+
+
+GL_TEXTURE_BUFFER = 0x8C2A
+GL_R32F = 0x822E
+
+
+class BufferTexture:
+    """A buffer texture (``samplerBuffer``) over a moderngl buffer of floats: a shader that
+    reads the buffer at indices that differ across lanes fetches texels (vector gathers on
+    llvmpipe) instead of loading from a storage buffer (a loop over the lanes there)."""
+
+    def __init__(self, buffer, internal_format: int = GL_R32F):
+        g = _gl()
+        name = ctypes.c_uint(0)
+        g.glGenTextures(1, ctypes.byref(name))
+        self.glo = name.value
+        g.glBindTexture(GL_TEXTURE_BUFFER, self.glo)
+        g.glTexBuffer(GL_TEXTURE_BUFFER, internal_format, buffer.glo)
+        g.glBindTexture(GL_TEXTURE_BUFFER, 0)
+
+    def use(self, unit: int) -> None:
+        g = _gl()
+        g.glActiveTexture(GL_TEXTURE0 + unit)
+        g.glBindTexture(GL_TEXTURE_BUFFER, self.glo)
+
+    def release(self) -> None:
+        if self.glo:
+            _gl().glDeleteTextures(1, ctypes.byref(ctypes.c_uint(self.glo)))
+            self.glo = 0
 
 
 GL_READ_ONLY = 0x88B8

@@ -10,6 +10,7 @@ from __future__ import annotations
 from .. import gl
 from ..stages.dense import DenseViews
 from ..stages.dibr_shade import DibrShading
+from ..stages.shade import stage_sizes
 from ..stages.forward import ForwardViews
 from .base import Method, register
 from .hrt import HRT
@@ -51,8 +52,9 @@ class DIBR(Method):
 
     def shading(self) -> DibrShading:
         f = self.inputs
-        return f.stages.get("dibr_shading", (f.rig.refs, f.layout),
-                            lambda: DibrShading(f.ctx, f.programs, f.layout, f.rig.refs))
+        sizes = stage_sizes(f.cams)
+        return f.stages.get("dibr_shading", (f.rig.refs, f.layout, tuple(sizes.values())),
+                            lambda: DibrShading(f.ctx, f.programs, f.layout, f.rig.refs, sizes))
 
     def prepare(self, frame, panel_only=False):
         f = self.inputs

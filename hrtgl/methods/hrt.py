@@ -9,7 +9,7 @@ from ..errors import HrtglError
 from ..stages.dense import DenseViews
 from ..stages.gbuffer import GBuffers
 from ..stages.resolve import TraceList, TraceResolve, trace_layers
-from ..stages.shade import DeferredShading
+from ..stages.shade import DeferredShading, stage_sizes
 from ..stages.shown import ShownSamples
 from .base import Method, register
 
@@ -79,8 +79,9 @@ class HRT(Method):
         f = self.inputs
         rig = f.rig
         hole_links = f.resolve != "trace"   # the trace mode fills no hole along the row
-        return f.stages.get("shading", (rig.refs, f.layout, hole_links),
-                            lambda: DeferredShading(f.ctx, f.programs, f.layout, rig.refs, f.scene_defs, hole_links))
+        sizes = stage_sizes(f.cams)
+        return f.stages.get("shading", (rig.refs, f.layout, hole_links, tuple(sizes.values())),
+                            lambda: DeferredShading(f.ctx, f.programs, f.layout, rig.refs, f.scene_defs, sizes, hole_links))
 
     def prepare(self, frame, panel_only=False):
         f = self.inputs

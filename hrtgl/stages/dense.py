@@ -19,7 +19,7 @@ import numpy as np
 from .. import gl
 from ..cameras import warp_spans
 from ..errors import HrtglError
-from .common import (RESOLVE_MODES, BOUNDS_BLOCK, BOUNDS_SUPER, BOUNDS_BUFFER, CRACK_SURFACE, EMPTYROWS_STEPS, FAR_DISPATCH_BUFFER, FILL_MODES, FREE_DISPATCH_BUFFER, FREE_ROWS_BUFFER, FREE_OCTETS_BUFFER, FREE_SPACE_RANKS, FREE_SPACE_STEPS, HOLEFILL_PASSES, HOLEFILL_WG, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, REF_OF_RANK_BUFFER, REPROJECT_WG,
+from .common import (RESOLVE_MODES, BOUNDS_BLOCK, BOUNDS_SUPER, BOUNDS_BUFFER, CRACK_SURFACE, EMPTYROWS_STEPS, FAR_DISPATCH_BUFFER, FILL_MODES, FREE_DISPATCH_BUFFER, FREE_ROWS_BUFFER, FREE_OCTETS_BUFFER, FREE_SPACE_RANKS, FREE_SPACE_STEPS, HOLEFILL_PASSES, HOLEFILL_WG, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, REF_OF_RANK_BUFFER, REPROJECT_WG, UNIT_DEPTH_BOUNDS,
                      STATS_BUFFER, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_DEPTH, barrier, defines, run_groups,
                      set_camera, set_uniform)
 
@@ -162,7 +162,7 @@ class DenseViews:
                          if trace_list is not None else None)
         self.free_space = free_space
         self.depthbounds = self.freespace = self.freerows = self.freemark = self.freesize = self.freeall = None
-        self.bounds_buffer = self.free_rows = self.free_octets = self.free_dispatch = None
+        self.bounds_buffer = self.bounds_texture = self.free_rows = self.free_octets = self.free_dispatch = None
         if free_space or self.far:     # the free-space test and farwarp.comp read the depth bounds
             self.depthbounds = programs.compute("depthbounds.comp", defines(**dict(extra, WG_X=HOLEFILL_WG)))
             self.bounds_buffer = ctx.buffer(reserve=2 * 4 * self.refs * h * self.bounds_stride)
@@ -181,6 +181,7 @@ class DenseViews:
             self.free_rows = ctx.buffer(reserve=16 * self.views * h)
             self.free_octets = ctx.buffer(reserve=16 + 8 * self.free_capacity)
             self.free_dispatch = ctx.buffer(np.array([0, 1, 1, 0] * 2, np.uint32).tobytes())
+            self.bounds_texture = gl.BufferTexture(self.bounds_buffer)   # the test's reads (common_freespace.glsl)
         # the free-space programs that read the test's uniforms (camera, ref_view, far_depth)
         self.free_tests = tuple(p for p in (self.freerows, self.freemark, self.freespace, self.freeall) if p is not None)
         self.keys = ctx.texture_array((w, h, self.views), 1, dtype="u4")
@@ -249,6 +250,7 @@ class DenseViews:
             with timer.stage("free_space"):
                 if not bounds_done:
                     self._depth_bounds(depth_glo, cams)
+                self.bounds_texture.use(UNIT_DEPTH_BOUNDS)
                 self.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
                 self.links.bind_to_image(LINK_IMAGE, read=True, write=True)
                 self.ref_of_rank_buffer.bind_to_storage_buffer(REF_OF_RANK_BUFFER)
@@ -295,7 +297,7 @@ class DenseViews:
         gl.bind_texture_array(UNIT_REF_DEPTH, depth_glo)
         self.bounds_buffer.bind_to_storage_buffer(BOUNDS_BUFFER)
         self.depthbounds.run(math.ceil(h * self.refs / HOLEFILL_WG), 1, 1)
-        barrier(self.ctx, "storage")
+        barrier(self.ctx, "storage", "texture")
 
     def bind(self) -> None:
         """Bind keys and links for the shading pass."""
@@ -323,7 +325,7 @@ class DenseViews:
                 if prog is not None:
                     self.programs.put(prog)
             self.programs.put(self.holefill)
-        for name in ("keys", "links", "ref_of_rank_buffer", "stats_buffer", "bounds_buffer", "far_rows",
+        for name in ("keys", "links", "ref_of_rank_buffer", "stats_buffer", "bounds_texture", "bounds_buffer", "far_rows",
                      "far_dispatch", "free_rows", "free_octets", "free_dispatch", "trace_list"):
             obj = getattr(self, name, None)
             if obj is not None:

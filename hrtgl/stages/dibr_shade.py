@@ -18,8 +18,9 @@ from .. import gl
 class DibrShading(DenseViewPasses):
     """Inputs: ``references`` (the ForwardViews holding the M shaded reference views), ``dense``."""
 
-    def __init__(self, ctx, programs, layout, refs: int):
-        super().__init__(ctx, programs, dict(N_REFS=refs, **layout.defines()),
+    def __init__(self, ctx, programs, layout, refs: int, sizes: dict):
+        """``sizes``: stages.shade.stage_sizes(cams)."""
+        super().__init__(ctx, programs, dict(N_REFS=refs, **sizes, **layout.defines()),
                          "dibr_interleave.frag", "dibr_views.frag")
 
     def _prepare(self, prog, scene, cams, references, dense):

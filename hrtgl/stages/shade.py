@@ -65,6 +65,13 @@ def choose_panel_pass(requested: str, method: str, views: int, view_size, panel_
     return "two-pass" if two_pass < fused else "fused"
 
 
+def stage_sizes(cams) -> dict:
+    """The defines of the reference and view sizes (glsl/common_dense.glsl): a pass that
+    reads the dense views is built for them."""
+    (rw, rh), (w, h) = cams.ref_size, cams.rig.view_size
+    return {"REF_W": int(rw), "REF_H": int(rh), "VIEW_W": int(w), "VIEW_H": int(h)}
+
+
 class DenseViewPasses:
     """The two fragment passes that read the dense views: one displayed subpixel per
     fragment into the panel, or every pixel of every view into an (N, H, W, 3) array.
@@ -72,6 +79,8 @@ class DenseViewPasses:
 
     def __init__(self, ctx, programs, extra_defines: dict, panel_shader: str, views_shader: str,
                  list_shader: str | None = None):
+        """``extra_defines`` must hold the sizes REF_W, REF_H (the references', guard band
+        included) and VIEW_W, VIEW_H (stage_sizes)."""
         self.ctx = ctx
         self.programs = programs
         # a compute pass that shades listed pixels alone (the two-pass path of a panel frame):
@@ -194,10 +203,10 @@ class DeferredShading(DenseViewPasses):
     Inputs: ``view_buffer`` (per-view eyes), ``gbuffers``, ``dense``, ``materials`` (the
     scene's material table buffer, SceneGeometry.material_buffer)."""
 
-    def __init__(self, ctx, programs, layout, refs: int, scene_defs: dict, hole_links: bool = True):
-        """``hole_links``: the dense views may hold holes filled along the row (--resolve
-        fill); without them (trace) the shading never reads a partner's key."""
-        super().__init__(ctx, programs, dict(N_REFS=refs, HOLE_LINKS=int(hole_links), **scene_defs, **layout.defines()),
+    def __init__(self, ctx, programs, layout, refs: int, scene_defs: dict, sizes: dict, hole_links: bool = True):
+        """``sizes``: stage_sizes(cams). ``hole_links``: the dense views may hold holes filled
+        along the row (--resolve fill); without them (trace) the shading never reads a partner's key."""
+        super().__init__(ctx, programs, dict(N_REFS=refs, HOLE_LINKS=int(hole_links), **scene_defs, **sizes, **layout.defines()),
                          "shade_interleave.frag", "shade_views.frag", "shade_list.comp")
 
     def _prepare(self, prog, scene, cams, view_buffer, gbuffers, dense, materials):
