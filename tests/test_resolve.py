@@ -265,6 +265,29 @@ def test_past_the_trace_capacity_holes_take_a_neighbours_sample(ctx, small_displ
     assert fill + 5.0 < short < full - 5.0, (fill, short, full)
 
 
+def test_the_trace_list_holds_no_more_than_a_storage_block_allows(ctx, small_display, monkeypatch):
+    """The trace list is one storage block: at the seed rig TRACE_SHARE asks for 15 layers
+    of 2048x768 (23.6 M pixels, 189 MB), past the 128 MiB a GL may cap a block at, so the
+    layers stop at 11 and the list at what the block holds. On the GPU, with a block held
+    to 50,000 entries (deep, 16 views, 2 references: 135 K listed): exactly that many are
+    traced, the rest counted untraced, and one attribute layer past the references."""
+    import hrtgl.methods.hrt as hrt
+    from hrtgl.stages.resolve import LIST_HEADER, trace_layers, trace_list_capacity
+    limit = int(ctx.info["GL_MAX_SHADER_STORAGE_BLOCK_SIZE"])
+    assert LIST_HEADER + 8 * trace_list_capacity(ctx) <= limit
+    seed = dict(views=100, view_size=(1024, 768), ref_size=(2048, 768), refs=4)
+    assert trace_layers(**seed) == 15
+    assert trace_layers(**seed, max_entries=((1 << 27) - LIST_HEADER) // 8) == 11
+    monkeypatch.setattr(hrt, "trace_list_capacity", lambda ctx: 50_000)
+    with Renderer(load_scene(SCENES / "deep.toml"), small_display, ctx=ctx, **dict(RIG, views=16, refs=2)) as r:
+        r.views(0)
+        stats = r.dense_stats()
+        dense = r.method_impl("hrt").dense()
+        assert dense.trace_list.capacity == 50_000
+        assert r.method_impl("hrt").trace_layers() == 1
+    assert stats["traced"] == 50_000 and stats["untraced"] > 0
+
+
 def test_the_shown_mask_is_the_panel_map_read_backwards(ctx, small_display, knot):
     """Every subpixel's (view, source pixel) by the numpy view map is marked, and nothing else."""
     views, (w, h) = 8, (200, 150)

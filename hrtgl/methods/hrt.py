@@ -8,7 +8,7 @@ from ..rig import MAX_VIEWS
 from ..errors import HrtglError
 from ..stages.dense import DenseViews
 from ..stages.gbuffer import GBuffers
-from ..stages.resolve import TraceList, TraceResolve, trace_layers
+from ..stages.resolve import TraceList, TraceResolve, trace_layers, trace_list_capacity
 from ..stages.shade import DeferredShading, stage_sizes
 from ..stages.shown import ShownSamples
 from .base import Method, register
@@ -27,7 +27,8 @@ class HRT(Method):
         f = self.inputs
         if f.resolve != "trace":
             return 0
-        return trace_layers(f.rig.views, f.rig.view_size, f.cams.ref_size, f.rig.refs, max_layers=MAX_VIEWS)
+        return trace_layers(f.rig.views, f.rig.view_size, f.cams.ref_size, f.rig.refs, max_layers=MAX_VIEWS,
+                            max_entries=trace_list_capacity(f.ctx))
 
     def check(self) -> None:
         GBuffers.check_size(self.inputs.cams.ref_size, self.inputs.rig.refs, self.trace_layers())
@@ -51,7 +52,8 @@ class HRT(Method):
         rig = f.rig
         resolve = resolve or f.resolve
         free_space = f.free_space if free_space is None else free_space
-        capacity = f.cams.ref_size[0] * f.cams.ref_size[1] * self.trace_layers() if resolve == "trace" else None
+        capacity = (min(f.cams.ref_size[0] * f.cams.ref_size[1] * self.trace_layers(), trace_list_capacity(f.ctx))
+                    if resolve == "trace" else None)
         key = (rig.views, rig.refs, rig.view_size, f.layout, f.fill, f.warp_refs, free_space, capacity)
 
         def build():

@@ -13,7 +13,8 @@ reference attribute array that the pixel's link points to. Shading reads it like
 reference sample (glsl/common_dense.glsl, common_trace.glsl).
 
 At most ``capacity`` pixels a frame are traced (trace_layers() attribute layers, each
-the size of a reference); past it, holes take their nearer neighbour's sample in the
+the size of a reference, and no more than the GL's storage-block size lets the list
+hold: trace_list_capacity); past it, holes take their nearer neighbour's sample in the
 row (DenseViews.fill_overflow, dispatched with the size resolve.comp writes: the frame
 reads no count back) and edges keep their warped sample, and stats() says how many.
 """
@@ -40,14 +41,24 @@ CREASE_COS = 0.985  # cos 10 degrees: neighbouring reference samples whose norma
 SANDWICH_REACH = 4  # pixels either side edges.comp looks for one surface in front of a sample
 
 
-def trace_layers(views: int, view_size, ref_size, refs: int, max_layers: int = MAX_VIEWS) -> int:
+def trace_list_capacity(ctx) -> int:
+    """Entries the trace list holds at most: what the GL's storage-block size allows
+    (llvmpipe: 128 MiB, 16.8 M pixels; the seed rig's TRACE_SHARE would ask for 23.6 M)."""
+    return (int(ctx.info.get("GL_MAX_SHADER_STORAGE_BLOCK_SIZE", 1 << 27)) - LIST_HEADER) // 8
+
+
+def trace_layers(views: int, view_size, ref_size, refs: int, max_layers: int = MAX_VIEWS,
+                 max_entries: int | None = None) -> int:
     """Attribute layers (each of the reference size) for the traced samples: room for
     TRACE_SHARE of the N x W x H pixels, at least TRACE_FLOOR of them (all of a rig that
     has fewer), within the texture-array layer limit; where that passes the texture's
     byte limit, as many layers as fit, but never fewer than TRACE_SHARE_MIN's share
-    (GBuffers.check_size then says the rig is too large)."""
+    (GBuffers.check_size then says the rig is too large). ``max_entries``: no more layers
+    than that many traced samples fill (trace_list_capacity)."""
     pixels = views * view_size[0] * view_size[1]
     per_layer = ref_size[0] * ref_size[1]
+    if max_entries is not None:
+        max_layers = min(max_layers, refs + max(1, math.ceil(max_entries / per_layer)))
 
     def layers(share):
         room = min(pixels, max(math.ceil(share * pixels), TRACE_FLOOR))
