@@ -4,8 +4,8 @@
 // panel column x, the column terms of its three subpixels k = 3 x + i; row 1, at l, the
 // row term (r). On llvmpipe a storage-buffer load whose index differs across lanes is a
 // loop over the lanes: the tables as storage buffers (a load per subpixel) and an integer %
-// had ECVIR's interleave of 24 views of 320x240 onto the 8K panel at 423 ms, this 270-300
-// (the same pass writing a constant: 51 ms).
+// had ECVIR's interleave of 24 views of 320x240 onto the 8K panel at 445-506 ms, this at
+// 267-314 (alternating runs; the same pass writing a constant: 51 ms).
 uniform sampler2D panel_phases;
 uniform ivec2 panel_size;
 uniform int panel_views;
