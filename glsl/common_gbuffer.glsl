@@ -8,7 +8,7 @@
 //        diffuse, specular and shininess as float32, exactly what ECVIR's uniforms hold),
 //        MATERIAL_MASK of it; in a reference view, after refedges.comp (--resolve trace),
 //        its two high bits say whether the pixel and its left / right neighbour are not
-//        one surface (EDGE_LEFT_BIT, EDGE_RIGHT_BIT)
+//        one surface (EDGE_LEFT_BIT, EDGE_RIGHT_BIT; stages/common.py)
 //     w  the view depth z as float bits (linear_depth of the window depth), 0 = nothing drawn
 
 #include "common_math.glsl"
@@ -46,7 +46,6 @@ uvec4 encode_attributes(vec3 n, vec3 texture_color, int material, float z) {
 
 vec3 attribute_normal(uvec4 a) { return decode_normal(unpackSnorm2x16(a.x)); }
 vec3 attribute_texture_color(uvec4 a) { return unpack_unorm_11_11_10(a.y); }
-const uint EDGE_LEFT_BIT = 1u << 31, EDGE_RIGHT_BIT = 1u << 30;
 int attribute_material(uvec4 a) { return int(a.z & MATERIAL_MASK); }
 // refedges.comp's answer for the neighbour to the right (or the left)
 bool attribute_edge(uvec4 a, bool right) { return (a.z & (right ? EDGE_RIGHT_BIT : EDGE_LEFT_BIT)) != 0u; }

@@ -309,20 +309,18 @@ def test_reference_edge_flags_match_the_test_they_stand_for(ctx, small_display):
     surface with it (one drawn and one not, depths apart, two materials, a crease), for
     edges.comp; the flags equal that test made in numpy on the decoded attributes, but
     within float rounding of its two thresholds."""
-    from hrtgl.stages.common import MATERIAL_BITS, RESAMPLE_SAME_SURFACE, read_layers
-    from hrtgl.stages.gbuffer import decode_octahedral
+    from hrtgl.stages.common import EDGE_LEFT_BIT, EDGE_RIGHT_BIT, RESAMPLE_SAME_SURFACE, read_layers
+    from hrtgl.stages.gbuffer import decode_attributes
     from hrtgl.stages.resolve import CREASE_COS
 
     scene = load_scene(SCENES / "materials.toml")   # creases, several materials, background
     with Renderer(scene, small_display, ctx=ctx, resolve="trace", **RIG) as r:
         r.views(0)
         att = read_layers(r.method_impl("hrt").gbuffers().attributes, np.uint32, 4)[:r.rig.refs]
-    flags_left, flags_right = (att[..., 2] >> 31) & 1, (att[..., 2] >> 30) & 1
-    material = att[..., 2] & ((1 << MATERIAL_BITS) - 1)
-    z = att[..., 3].view(np.float32).astype(np.float64)
-    x = att[..., 0]
-    snorm = lambda v: np.clip(v.astype(np.uint16).view(np.int16).astype(np.float64) / 32767.0, -1.0, 1.0)
-    normal = decode_octahedral(np.stack([snorm(x & 0xFFFF), snorm(x >> 16)], -1))
+        decoded = decode_attributes(att, r.geometry.material_records)
+    flags_left, flags_right = (att[..., 2] & EDGE_LEFT_BIT) != 0, (att[..., 2] & EDGE_RIGHT_BIT) != 0
+    material, normal = decoded["material"], decoded["normal"]
+    z = decoded["view_z"].astype(np.float64)
     a, b = np.s_[..., :-1], np.s_[..., 1:]        # each pixel and its right neighbour
     drawn = z > 0
     za, zb = z[a], z[b]

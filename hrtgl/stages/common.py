@@ -71,6 +71,10 @@ HOLEFILL_WG = 64
 BOUNDS_BLOCK = 16  # reference columns per block minimum of the free-space test
 BOUNDS_SUPER = 16  # blocks per super-block minimum (the walk's second level of skips)
 MATERIAL_BITS = 30   # of a G-buffer attribute's z (common_gbuffer.glsl): the two above are refedges.comp's
+MATERIAL_MASK = (1 << MATERIAL_BITS) - 1
+EDGE_RIGHT_BIT = 1 << MATERIAL_BITS         # the pixel and its right neighbour are not one surface ...
+EDGE_LEFT_BIT = 1 << (MATERIAL_BITS + 1)    # ... its left neighbour (refedges.comp)
+assert MATERIAL_BITS + 2 <= 32
 FREE_INF = 3.0e38  # the view depth the free-space test gives "nothing drawn"
 FREE_SPACE_RANKS = 2  # references the free-space test asks per view: the bracketing pair (nearer first)
 FREE_ROW_MARGIN = 2   # pixels by which freespace.comp's per-row proven spans keep clear of their bounds (rounding)
@@ -113,7 +117,7 @@ def defines(**extra) -> dict:
         "HOLEFILL_PASS": HOLEFILL_PASSES["rows"], "HOLE_LINKS": 1,
         "RESOLVE_SIZE": RESOLVE_STEPS["size"], "RESOLVE_RAYS": RESOLVE_STEPS["rays"], "MAX_GROUPS": MAX_GROUPS,
         "EDGES_ALL": EDGES_OVERS["all"], "EDGES_SHOWN": EDGES_OVERS["shown"], "EDGES_OVER": EDGES_OVERS["all"],
-        "MATERIAL_MASK": f"{(1 << MATERIAL_BITS) - 1}u", "PHASE_EPS": float(PHASE_EPS), "FREE_INF": FREE_INF, "FREE_MARGIN": float(FREE_MARGIN),
+        "MATERIAL_MASK": f"{MATERIAL_MASK}u", "EDGE_LEFT_BIT": f"{EDGE_LEFT_BIT}u", "EDGE_RIGHT_BIT": f"{EDGE_RIGHT_BIT}u", "PHASE_EPS": float(PHASE_EPS), "FREE_INF": FREE_INF, "FREE_MARGIN": float(FREE_MARGIN),
         "FILL_LINEAR": FILL_MODES["linear"], "FILL_BACKGROUND": FILL_MODES["background"],
         "SAME_SURFACE": float(SAME_SURFACE), "STRETCH_MAX": STRETCH_MAX, "RESAMPLE_SAME_SURFACE": float(RESAMPLE_SAME_SURFACE),
     }
@@ -127,6 +131,12 @@ def barrier(ctx, *kinds: str) -> None:
     for kind in kinds:
         bits |= BARRIERS[kind]
     ctx.memory_barrier(bits)
+
+
+def storage_block_entries(ctx, header_bytes: int, entry_bytes: int) -> int:
+    """Entries a storage-buffer list (a header, then the entries) holds at most: what the
+    GL's storage-block size allows (llvmpipe: 128 MiB)."""
+    return (int(ctx.info.get("GL_MAX_SHADER_STORAGE_BLOCK_SIZE", 1 << 27)) - header_bytes) // entry_bytes
 
 
 def set_uniform(prog, name: str, value) -> None:

@@ -21,7 +21,7 @@ from ..cameras import warp_spans
 from ..errors import HrtglError
 from .common import (RESOLVE_MODES, BOUNDS_BLOCK, BOUNDS_SUPER, BOUNDS_BUFFER, CRACK_SURFACE, EMPTYROWS_STEPS, FAR_DISPATCH_BUFFER, FILL_MODES, FREE_DISPATCH_BUFFER, FREE_ROWS_BUFFER, FREE_OCTETS_BUFFER, FREE_SPACE_RANKS, FREE_SPACE_STEPS, HOLEFILL_PASSES, HOLEFILL_WG, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, REF_OF_RANK_BUFFER, REPROJECT_WG, UNIT_DEPTH_BOUNDS,
                      STATS_BUFFER, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_DEPTH, barrier, defines, run_groups,
-                     set_camera, set_uniform)
+                     set_camera, set_uniform, storage_block_entries)
 
 EMPTY_KEY = 0xFFFFFFFF
 BYTES_PER_PIXEL = 8
@@ -87,7 +87,7 @@ def key_layout(width: int, refs: int, near: float, far: float) -> KeyLayout:
 def free_octet_capacity(ctx) -> int:
     """Octets freespace.comp's list holds at most: what the GL's storage-block size allows
     (llvmpipe: 128 MiB, 16.8 M octets; past it the test runs over every pixel instead)."""
-    return (int(ctx.info.get("GL_MAX_SHADER_STORAGE_BLOCK_SIZE", 1 << 27)) - 16) // 8
+    return storage_block_entries(ctx, 16, 8)   # (count and padding, then uvec2 entries: freespace.comp)
 
 
 def holefill_groups(views: int, view_size) -> int:

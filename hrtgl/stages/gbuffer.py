@@ -17,7 +17,7 @@ from .. import gl
 from ..cameras import view_depth
 from ..rig import MAX_TEXTURE_BYTES
 from ..errors import HrtglError
-from .common import MATERIAL_BITS, UNIT_REF_ATTRIBUTES, UNIT_REF_DEPTH, VIEW_BUFFER, defines, read_layers, set_uniform
+from .common import MATERIAL_MASK, UNIT_REF_ATTRIBUTES, UNIT_REF_DEPTH, VIEW_BUFFER, defines, read_layers, set_uniform
 
 BYTES_PER_TEXEL = 16   # the RGBA32UI attribute texel
 BYTES_PER_PIXEL = 4 + BYTES_PER_TEXEL
@@ -99,7 +99,7 @@ class GBuffers:
 def decode_attributes(att: np.ndarray, materials: np.ndarray) -> dict[str, np.ndarray]:
     """numpy twin of common_gbuffer.glsl's attribute decoding, with the material table."""
     x, y, index, w = (att[..., i] for i in range(4))
-    index = index & ((1 << MATERIAL_BITS) - 1)   # (refedges.comp's bits above it)
+    index = index & MATERIAL_MASK   # (refedges.comp's bits above it)
     snorm = lambda v: np.clip(v.astype(np.uint16).view(np.int16).astype(np.float64) / 32767.0, -1.0, 1.0)
     enc = np.stack([snorm(x & 0xFFFF), snorm(x >> 16)], -1)
     tex = np.stack([(y & 0x7FF) / 2047.0, ((y >> 11) & 0x7FF) / 2047.0, (y >> 22) / 1023.0], -1)

@@ -29,7 +29,7 @@ from .dense import holefill_groups, same_surface_bins
 from .gbuffer import BYTES_PER_TEXEL
 from .common import (ATTRIBUTE_IMAGE, CRACK_SURFACE, EDGES_OVERS, KEY_IMAGE, LINK_IMAGE, OVERFLOW_DISPATCH_BUFFER, RESOLVE_STEPS, RESOLVE_WG,
                      SAME_SURFACE, TRACE_LIST_BUFFER, UNIT_REF_ATTRIBUTES, UNIT_SHOWN, barrier, defines,
-                     run_over_list, set_camera, set_uniform)
+                     run_over_list, set_camera, set_uniform, storage_block_entries)
 
 LIST_HEADER = 16   # uvec4: workgroups x, y, z of resolve.comp, pixels listed
 TRACE_SHARE = 0.30  # room for tracing this share of all dense pixels (deep at 100x512x384 lists 22 %) ...
@@ -44,7 +44,7 @@ SANDWICH_REACH = 4  # pixels either side edges.comp looks for one surface in fro
 def trace_list_capacity(ctx) -> int:
     """Entries the trace list holds at most: what the GL's storage-block size allows
     (llvmpipe: 128 MiB, 16.8 M pixels; the seed rig's TRACE_SHARE would ask for 23.6 M)."""
-    return (int(ctx.info.get("GL_MAX_SHADER_STORAGE_BLOCK_SIZE", 1 << 27)) - LIST_HEADER) // 8
+    return storage_block_entries(ctx, LIST_HEADER, 8)   # (uvec2 entries: resolve.comp)
 
 
 def trace_layers(views: int, view_size, ref_size, refs: int, max_layers: int = MAX_VIEWS,
