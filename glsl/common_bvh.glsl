@@ -8,23 +8,28 @@
 // of 1, it is the view depth: hits are kept in [near, far] like the rasterizer's clipping.
 // Needs common_camera.glsl (near_plane, far_plane, view_window).
 
-struct Node {
-    vec4 lo;    // xyz: bounds; w: first child (inner) or first triangle (leaf), int bits
-    vec4 hi;    // xyz: bounds; w: triangle count (0 = inner node), int bits
-};
 struct Group {             // objects that move together (hrtgl/stages/trace.py: motion_groups)
     mat4 to_group;        // world -> the group's space (its triangles' model matrices applied)
     mat4 normal_matrix;   // group normal -> world normal (upper 3x3)
     mat4 from_group;      // group -> world
     ivec4 info;           // x: root node, y: 1 if the transform mirrors (det < 0)
 };
-// Measured on llvmpipe, where a divergent storage-buffer load is a per-lane loop: RGBA32F
-// texel fetches were ~10 % slower in all, uniform blocks ~25 % faster but capped at 64 KiB.
-layout(std430, binding = BVH_NODE_BUFFER) readonly buffer Nodes { Node nodes[]; };
+// A node is two RGBA32UI texels of a buffer texture over the node buffer:
+//   lo: xyz the box's low corner (float bits), w the first child (inner) or first triangle (leaf)
+//   hi: xyz its high corner (float bits), w the triangle count (0 = inner node)
+// Texels, not a storage buffer: on llvmpipe a storage-buffer load whose index differs from
+// lane to lane is a loop over the lanes, where a texel fetch is one gather (the descent
+// loads two nodes a step in every lane; the city's trace at 24 views of 512x384, processes
+// alternating: 883 / 954 -> 718 / 668 ms; the knot's at the seed rig, where a ray meets
+// fewer nodes: 678 / 919 -> 673 / 637 ms, within the noise). Integer texels return the
+// bits exactly (a float texel might flush the small integers' denormal bit patterns).
+// The triangles stay a storage buffer: their loads sit in the leaf loop, where the lanes
+// not at a leaf are masked off, and as texels they cost more than they saved.
+layout(binding = UNIT_BVH_NODES) uniform usamplerBuffer bvh_nodes;   // (moderngl sets no samplerBuffer uniform)
 layout(std430, binding = BVH_TRIANGLE_BUFFER) readonly buffer Triangles { vec4 triangles[]; };  // v0, e1, e2
 layout(std430, binding = BVH_NORMAL_BUFFER) readonly buffer Normals { vec4 normals[]; };        // n0 (w: object), n1, n2
-vec4 node_lo(int i) { return nodes[i].lo; }
-vec4 node_hi(int i) { return nodes[i].hi; }
+uvec4 node_lo(int i) { return texelFetch(bvh_nodes, 2 * i); }
+uvec4 node_hi(int i) { return texelFetch(bvh_nodes, 2 * i + 1); }
 vec4 triangle(int i) { return triangles[i]; }
 vec4 normal_at(int i) { return normals[i]; }
 layout(std430, binding = BRT_GROUP_BUFFER) readonly buffer Groups { Group groups[]; };
@@ -49,6 +54,11 @@ float box_entry(vec3 lo, vec3 hi, vec3 o, vec3 inv, float t_near, float t_far) {
     float tn = max(max(tmin.x, tmin.y), max(tmin.z, t_near));
     float tf = min(min(tmax.x, tmax.y), min(tmax.z, t_far));
     return tn <= tf ? tn : MISS;
+}
+
+// ... into the box of a node (its two texels, node_lo and node_hi).
+float node_entry(uvec4 lo, uvec4 hi, vec3 o, vec3 inv, float t_near, float t_far) {
+    return box_entry(uintBitsToFloat(lo.xyz), uintBitsToFloat(hi.xyz), o, inv, t_near, t_far);
 }
 
 // Moller-Trumbore: where the ray o + t d meets the plane of triangle slot: the barycentric
@@ -231,23 +241,24 @@ void trace_group(int group, vec3 o_world, vec3 d_world, inout Hit hit) {
     vec3 dd = mix(d, vec3(1e-20), lessThan(abs(d), vec3(1e-20)));   // no 0 * inf in the slab test
     vec3 inv = 1.0 / dd;
     int node = groups[group].info.x;
-    if (box_entry(node_lo(node).xyz, node_hi(node).xyz, o, inv, near_plane, hit.t) == MISS) return;
+    uvec4 root_lo = node_lo(node), root_hi = node_hi(node);
+    if (node_entry(root_lo, root_hi, o, inv, near_plane, hit.t) == MISS) return;
     // The stack holds the (first, count) words of the nodes still to visit, so that a pop
     // loads nothing: every step of the descent loads exactly the two children's records.
     ivec2 stack[STACK_DEPTH];
     int sp = 0;
-    ivec2 cur = ivec2(floatBitsToInt(node_lo(node).w), floatBitsToInt(node_hi(node).w));
+    ivec2 cur = ivec2(root_lo.w, root_hi.w);
     // while-while: descend inner nodes until a leaf (lanes of one SIMD group do this together),
     // then test that leaf's triangles, so the leaf code is not in every step of the descent
     while (true) {
         while (cur.y == 0) {
             int first = cur.x;
-            vec4 a_lo = node_lo(first), a_hi = node_hi(first);
-            vec4 b_lo = node_lo(first + 1), b_hi = node_hi(first + 1);
-            float ta = box_entry(a_lo.xyz, a_hi.xyz, o, inv, near_plane, hit.t);
-            float tb = box_entry(b_lo.xyz, b_hi.xyz, o, inv, near_plane, hit.t);
-            ivec2 a = ivec2(floatBitsToInt(a_lo.w), floatBitsToInt(a_hi.w));
-            ivec2 b = ivec2(floatBitsToInt(b_lo.w), floatBitsToInt(b_hi.w));
+            uvec4 a_lo = node_lo(first), a_hi = node_hi(first);
+            uvec4 b_lo = node_lo(first + 1), b_hi = node_hi(first + 1);
+            float ta = node_entry(a_lo, a_hi, o, inv, near_plane, hit.t);
+            float tb = node_entry(b_lo, b_hi, o, inv, near_plane, hit.t);
+            ivec2 a = ivec2(a_lo.w, a_hi.w);
+            ivec2 b = ivec2(b_lo.w, b_hi.w);
             if (ta == MISS && tb == MISS) {
                 if (sp == 0) break;
                 cur = stack[--sp];

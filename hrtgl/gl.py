@@ -157,12 +157,14 @@ def bind_texture_array(unit: int, glo: int) -> None:
 
 GL_TEXTURE_BUFFER = 0x8C2A
 GL_R32F = 0x822E
+GL_RGBA32UI = 0x8D70
 
 
 class BufferTexture:
-    """A buffer texture (``samplerBuffer``) over a moderngl buffer of floats: a shader that
-    reads the buffer at indices that differ across lanes fetches texels (vector gathers on
-    llvmpipe) instead of loading from a storage buffer (a loop over the lanes there)."""
+    """A buffer texture (``samplerBuffer``; ``usamplerBuffer`` with an integer format) over
+    a moderngl buffer: a shader that reads the buffer at indices that differ across lanes
+    fetches texels (vector gathers on llvmpipe) instead of loading from a storage buffer
+    (a loop over the lanes there)."""
 
     def __init__(self, buffer, internal_format: int = GL_R32F):
         g = _gl()

@@ -52,6 +52,7 @@ UNIT_PANEL_PHASES = 7   # stage 4's phase tables (stages/interleave.py PanelMap)
 UNIT_DIFFUSE_MAP = 6   # a textured part's base colour (HAS_DIFFUSE_TEXTURE programs)
 UNIT_REF_COLOR = 6  # DIBR: the shaded reference views
 UNIT_DEPTH_BOUNDS = 6   # the free-space test's depth bounds (stages/dense.py: bound before its passes)
+UNIT_BVH_NODES = 5      # the BVH nodes, in the passes that trace (stages/trace.py SceneBVH; they read no view colours)
 UNIT_HIT_TEXTURES = 8   # 8 .. 8 + HIT_TEXTURE_LIMIT - 1: the textures of traced hits (stages/trace.py)
 HIT_TEXTURE_LIMIT = 16  # (GL guarantees 16 texture units to a compute shader; llvmpipe has 32)
 

@@ -13,12 +13,11 @@ import numpy as np
 
 from .. import bvh as bvh_mod
 from ..errors import HrtglError
-from ..gl import release_framebuffer
-from .common import (HIT_TEXTURE_LIMIT, MATERIAL_BUFFER, SLOT_MATERIAL_BUFFER, SLOT_UV_BUFFER, UNIT_HIT_TEXTURES,
+from ..gl import GL_RGBA32UI, BufferTexture, release_framebuffer
+from .common import (HIT_TEXTURE_LIMIT, MATERIAL_BUFFER, SLOT_MATERIAL_BUFFER, SLOT_UV_BUFFER, UNIT_BVH_NODES, UNIT_HIT_TEXTURES,
                      defines, set_camera, set_lights, set_uniform)
 
 # shader storage bindings, clear of common.py's (0..5, with room for more)
-BVH_NODE_BUFFER = 8
 BVH_TRIANGLE_BUFFER = 9
 BVH_NORMAL_BUFFER = 10
 BRT_GROUP_BUFFER = 12
@@ -51,8 +50,8 @@ def motion_groups(scene) -> list[list[int]]:
 class SceneBVH:
     """The scene's BVHs on the GPU, one per motion group, built once per scene: each
     group's triangles are put through their objects' model matrices (in float64), so a
-    frame only changes the group transforms (the turntable). Storage buffers: nodes,
-    triangles (v0, e1, e2), per-triangle vertex normals (n0.w: the object index) and the
+    frame only changes the group transforms (the turntable). Storage buffers: nodes (read
+    through an RGBA32UI buffer texture, two texels a node), triangles (v0, e1, e2), per-triangle vertex normals (n0.w: the object index) and the
     per-frame group records; and what the hits are made of (glsl/common_hit_surface.glsl):
     each slot's material-table index and texture coordinates, the geometry's material
     table and its first HIT_TEXTURE_LIMIT textures (traced hits on later ones get no
@@ -120,7 +119,12 @@ class SceneBVH:
                 raise HrtglError(f"scene '{scene.name}': BRT's BVH {name} need {arr.nbytes / 2**20:.0f} MiB, over "
                                  f"this GL's {limit / 2**20:.0f} MiB storage-block limit ({slots} triangles; "
                                  f"at most about {limit // 48} triangles)")
+        texels = int(ctx.info.get("GL_MAX_TEXTURE_BUFFER_SIZE", 1 << 16))
+        if 2 * nodes > texels:
+            raise HrtglError(f"scene '{scene.name}': BRT's BVH has {nodes} nodes, over this GL's buffer-texture "
+                             f"limit of {texels // 2} ({slots} triangles)")
         self.nodes = ctx.buffer(arrays["nodes"].tobytes())
+        self.node_texture = BufferTexture(self.nodes, GL_RGBA32UI)   # two texels a node (glsl/common_bvh.glsl)
         self.triangles = ctx.buffer(arrays["triangles"].tobytes())
         self.normals = ctx.buffer(arrays["normals"].tobytes())
         slot_materials = geometry.triangle_materials(self.slot_object, self.slot_triangle)
@@ -134,7 +138,7 @@ class SceneBVH:
         self.frame = None
 
     def defines(self) -> dict:
-        return {"BVH_NODE_BUFFER": BVH_NODE_BUFFER, "BVH_TRIANGLE_BUFFER": BVH_TRIANGLE_BUFFER,
+        return {"UNIT_BVH_NODES": UNIT_BVH_NODES, "BVH_TRIANGLE_BUFFER": BVH_TRIANGLE_BUFFER,
                 "BVH_NORMAL_BUFFER": BVH_NORMAL_BUFFER, "HIT_TEXTURES": self.hit_textures,
                 "TEXTURES_PAST_BOUND": int(self.textures > self.hit_textures),
                 "BRT_GROUP_BUFFER": BRT_GROUP_BUFFER, "BRT_RAY_BUFFER": BRT_RAY_BUFFER,
@@ -177,7 +181,7 @@ class SceneBVH:
 
     def bind(self, prog) -> None:
         """Bind the buffers and the hit textures for ``prog`` (a program of this BVH's defines)."""
-        self.nodes.bind_to_storage_buffer(BVH_NODE_BUFFER)
+        self.node_texture.use(UNIT_BVH_NODES)
         self.triangles.bind_to_storage_buffer(BVH_TRIANGLE_BUFFER)
         self.normals.bind_to_storage_buffer(BVH_NORMAL_BUFFER)
         self.group_buffer.bind_to_storage_buffer(BRT_GROUP_BUFFER)
@@ -191,7 +195,7 @@ class SceneBVH:
             set_uniform(prog, "hit_textures", units if len(units) > 1 else units[0])
 
     def release(self):
-        for name in ("nodes", "triangles", "normals", "group_buffer", "slot_materials", "slot_uvs"):
+        for name in ("node_texture", "nodes", "triangles", "normals", "group_buffer", "slot_materials", "slot_uvs"):
             buf = getattr(self, name, None)
             if buf is not None:
                 buf.release()
