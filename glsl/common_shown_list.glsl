@@ -10,11 +10,22 @@
 #include "common_list_dispatch.glsl"
 
 layout(std430, binding = SHOWN_LIST_BUFFER) buffer ShownList { uint shown_count; uint shown_entries[]; };
+// The passes that run over the list read its entries as texels of a buffer texture over the
+// same buffer (texel 0 the count): on llvmpipe a storage-buffer load whose index differs
+// from lane to lane is a loop over the lanes, a texel fetch one gather (knot at the seed rig,
+// three runs in one process, rotating: edges.comp about 5 % and the shading about 4 % faster,
+// within a noisy machine's spread).
+layout(binding = UNIT_SHOWN_LIST) uniform usamplerBuffer shown_texels;   // (moderngl sets no samplerBuffer uniform)
 layout(std430, binding = SURFACE_BLOCKS_BUFFER) buffer SurfaceBlocks { uvec4 block_dispatch; uint surface_blocks[]; };
 layout(std430, binding = SURFACE_FLAGS_BUFFER) buffer SurfaceFlags { uint surface_flags[]; };
 
 uint shown_entry(ivec3 g, ivec2 size) {
     return (uint(g.z) * uint(size.y) + uint(g.y)) * uint(size.x) + uint(g.x);
+}
+
+// Entry i of the list (as the passes that run over it read it).
+uint shown_entry_at(uint i) {
+    return texelFetch(shown_texels, int(i) + 1).r;
 }
 
 ivec3 shown_pixel(uint e, ivec2 size) {

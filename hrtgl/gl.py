@@ -158,6 +158,7 @@ def bind_texture_array(unit: int, glo: int) -> None:
 GL_TEXTURE_BUFFER = 0x8C2A
 GL_R32F = 0x822E
 GL_RGBA32UI = 0x8D70
+GL_R32UI = 0x8236
 
 
 class BufferTexture:

@@ -20,7 +20,8 @@ import math
 import numpy as np
 
 from .. import gl
-from .common import (SHOWN_IMAGE, SHOWN_LIST_BUFFER, SHOWN_PASSES, SURFACE_BLOCK, SURFACE_BLOCKS_BUFFER, SURFACE_FLAGS_BUFFER, barrier,
+from ..errors import HrtglError
+from .common import (SHOWN_IMAGE, SHOWN_LIST_BUFFER, SHOWN_PASSES, SURFACE_BLOCK, SURFACE_BLOCKS_BUFFER, SURFACE_FLAGS_BUFFER, UNIT_SHOWN_LIST, barrier,
                      defines, run_over_list, set_uniform)
 
 SHOWN_WG = 64
@@ -84,7 +85,14 @@ class ShownSamples:
         try:
             panel_map.bind(mark, self.views)
             pw, ph = panel_map.display.size
-            self.list = ctx.buffer(reserve=LIST_HEADER + 4 * min(w * h * self.views, 3 * pw * ph))
+            entries = min(w * h * self.views, 3 * pw * ph)
+            texels = int(ctx.info.get("GL_MAX_TEXTURE_BUFFER_SIZE", 1 << 16))
+            if LIST_HEADER // 4 + entries > texels:
+                raise HrtglError(f"{self.views} views of {w}x{h} on a {pw}x{ph} panel may show {entries} samples, "
+                                 f"over this GL's buffer-texture limit of {texels}: use fewer or smaller views")
+            self.list = ctx.buffer(reserve=LIST_HEADER + 4 * entries)
+            # the passes that run over the list read it as texels (glsl/common_shown_list.glsl)
+            self.list_texture = gl.BufferTexture(self.list, gl.GL_R32UI)
             self.list.write(np.zeros(1, np.uint32).tobytes())
             for prog in (mark, listing):
                 set_uniform(prog, "view_size", self.view_size)
@@ -114,6 +122,7 @@ class ShownSamples:
         self.list.bind_to_storage_buffer(SHOWN_LIST_BUFFER)
         self.blocks.bind_to_storage_buffer(SURFACE_BLOCKS_BUFFER)
         self.flags.bind_to_storage_buffer(SURFACE_FLAGS_BUFFER)
+        self.list_texture.use(UNIT_SHOWN_LIST)
 
     def reset_blocks(self) -> None:
         """No surface block flagged or listed (before edges.comp flags a frame's)."""
@@ -135,7 +144,8 @@ class ShownSamples:
     def release(self) -> None:
         if self.texture is not None:
             self.texture.release()
+            self.list_texture.release()
             self.list.release()
             self.blocks.release()
             self.flags.release()
-            self.texture = self.list = self.blocks = self.flags = None
+            self.texture = self.list = self.list_texture = self.blocks = self.flags = None
