@@ -13,8 +13,8 @@ layout(std430, binding = SHOWN_LIST_BUFFER) buffer ShownList { uint shown_count;
 // The passes that run over the list read its entries as texels of a buffer texture over the
 // same buffer (texel 0 the count): on llvmpipe a storage-buffer load whose index differs
 // from lane to lane is a loop over the lanes, a texel fetch one gather (knot at the seed rig,
-// three runs in one process, rotating: edges.comp about 5 % and the shading about 4 % faster,
-// within a noisy machine's spread).
+// four runs of 2-6 rounds in one process, rotating: edges.comp 4 % and the shading 7 % faster
+// on average, run to run -13 % to +2 % and -16 % to -1 %: a noisy machine).
 layout(binding = UNIT_SHOWN_LIST) uniform usamplerBuffer shown_texels;   // (moderngl sets no samplerBuffer uniform)
 layout(std430, binding = SURFACE_BLOCKS_BUFFER) buffer SurfaceBlocks { uvec4 block_dispatch; uint surface_blocks[]; };
 layout(std430, binding = SURFACE_FLAGS_BUFFER) buffer SurfaceFlags { uint surface_flags[]; };
