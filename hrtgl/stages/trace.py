@@ -52,10 +52,11 @@ class SceneBVH:
     group's triangles are put through their objects' model matrices (in float64), so a
     frame only changes the group transforms (the turntable). Storage buffers: nodes (read
     through an RGBA32UI buffer texture, two texels a node), triangles (v0, e1, e2),
-    per-triangle vertex normals (n0.w: the object index) and the per-frame group records; and what the hits are made of (glsl/common_hit_surface.glsl):
-    each slot's material-table index and texture coordinates, the geometry's material
-    table and its first HIT_TEXTURE_LIMIT textures (traced hits on later ones get no
-    texture colour from here)."""
+    per-triangle vertex normals (n0.w: the object index) and the per-frame group records;
+    and what the hits are made of (glsl/common_hit_surface.glsl): each slot's
+    material-table index and texture coordinates, the geometry's material table and its
+    first HIT_TEXTURE_LIMIT textures (traced hits on later ones get no texture colour
+    from here)."""
 
     def __init__(self, ctx, scene, geometry):
         self.ctx = ctx
