@@ -61,7 +61,7 @@ DenseKeys dense_keys_at(int view, ivec2 px) {
     uint link = texelFetch(dense_links, ivec3(px, view), 0).r;
     k.bg = key_depth(key) == DEPTH_MAX;
     k.traced = key_traced(key);
-    k.a = k.traced ? traced_sample_at(link, ivec2(REF_W, REF_H)) : ivec3(min(int(key_x(key)), ref_size.x - 1), px.y, key_ref(key));
+    k.a = k.traced ? traced_sample_at(link, ivec2(REF_W, REF_H)) : ivec3(min(int(key_x(key)), REF_W - 1), px.y, key_ref(key));
 #if HOLE_LINKS
     k.hole = link != 0u && !k.traced;
     uint key_b = texelFetch(dense_keys, ivec3(px.x + (k.hole ? int(link) >> 16 : 0), px.y, view), 0).r;
@@ -84,7 +84,7 @@ DensePartner dense_partner(DenseKeys k, int view, ivec2 px, float za) {
     float shift = (view_offset(view) - view_offset(ref_view[min(k.a.z, N_REFS - 1)])) * parallax(za) * px_per_unit;
     p.delta = (float(px.x) + 0.5 - shift) - (float(k.a.x - ref_guard) + 0.5);
     int xb = k.hole ? k.b_hole.x : k.a.x + (p.delta >= 0.0 ? 1 : -1);
-    p.b = k.traced ? k.a : ivec3(clamp(xb, 0, ref_size.x - 1), px.y, k.hole ? k.b_hole.z : k.a.z);
+    p.b = k.traced ? k.a : ivec3(clamp(xb, 0, REF_W - 1), px.y, k.hole ? k.b_hole.z : k.a.z);
     p.in_row = xb == p.b.x && !k.traced;
     return p;
 }

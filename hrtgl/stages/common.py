@@ -141,6 +141,12 @@ def storage_block_entries(ctx, header_bytes: int, entry_bytes: int) -> int:
     return (int(ctx.info.get("GL_MAX_SHADER_STORAGE_BLOCK_SIZE", 1 << 27)) - header_bytes) // entry_bytes
 
 
+def buffer_texture_texels(ctx) -> int:
+    """Texels a buffer texture (gl.BufferTexture) may span: the GL's limit (65,536 where it
+    reports none, GL's least; llvmpipe: 134 M)."""
+    return int(ctx.info.get("GL_MAX_TEXTURE_BUFFER_SIZE", 1 << 16))
+
+
 def set_uniform(prog, name: str, value) -> None:
     """Set a uniform if the program uses it (the linker drops unused ones)."""
     u = prog.get(name, None)

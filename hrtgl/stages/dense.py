@@ -21,7 +21,7 @@ from ..cameras import warp_spans
 from ..errors import HrtglError
 from .common import (RESOLVE_MODES, BOUNDS_BLOCK, BOUNDS_SUPER, BOUNDS_BUFFER, CRACK_SURFACE, EMPTYROWS_STEPS, FAR_DISPATCH_BUFFER, FILL_MODES, FREE_DISPATCH_BUFFER, FREE_ROWS_BUFFER, FREE_OCTETS_BUFFER, FREE_SPACE_RANKS, FREE_SPACE_STEPS, HOLEFILL_PASSES, HOLEFILL_WG, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, REF_OF_RANK_BUFFER, REPROJECT_WG, UNIT_DEPTH_BOUNDS,
                      STATS_BUFFER, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_DEPTH, barrier, defines, run_groups,
-                     set_camera, set_uniform, storage_block_entries)
+                     buffer_texture_texels, set_camera, set_uniform, storage_block_entries)
 
 EMPTY_KEY = 0xFFFFFFFF
 BYTES_PER_PIXEL = 8
@@ -181,6 +181,10 @@ class DenseViews:
             self.free_rows = ctx.buffer(reserve=16 * self.views * h)
             self.free_octets = ctx.buffer(reserve=16 + 8 * self.free_capacity)
             self.free_dispatch = ctx.buffer(np.array([0, 1, 1, 0] * 2, np.uint32).tobytes())
+            texels = 2 * self.refs * h * self.bounds_stride
+            if texels > buffer_texture_texels(ctx):
+                raise HrtglError(f"{self.refs} references of {h} rows need {texels} depth-bound texels, over this GL's "
+                                 f"buffer-texture limit of {buffer_texture_texels(ctx)}: use --no-free-space or fewer references")
             self.bounds_texture = gl.BufferTexture(self.bounds_buffer)   # the test's reads (common_freespace.glsl)
         # the free-space programs that read the test's uniforms (camera, ref_view, far_depth)
         self.free_tests = tuple(p for p in (self.freerows, self.freemark, self.freespace, self.freeall) if p is not None)

@@ -22,7 +22,7 @@ import numpy as np
 from .. import gl
 from ..errors import HrtglError
 from .common import (SHOWN_IMAGE, SHOWN_LIST_BUFFER, SHOWN_PASSES, SURFACE_BLOCK, SURFACE_BLOCKS_BUFFER, SURFACE_FLAGS_BUFFER, UNIT_SHOWN_LIST, barrier,
-                     defines, run_over_list, set_uniform)
+                     buffer_texture_texels, defines, run_over_list, set_uniform)
 
 SHOWN_WG = 64
 LIST_HEADER = 4   # uint: pixels listed
@@ -86,7 +86,7 @@ class ShownSamples:
             panel_map.bind(mark, self.views)
             pw, ph = panel_map.display.size
             entries = min(w * h * self.views, 3 * pw * ph)
-            texels = int(ctx.info.get("GL_MAX_TEXTURE_BUFFER_SIZE", 1 << 16))
+            texels = buffer_texture_texels(ctx)
             if LIST_HEADER // 4 + entries > texels:
                 raise HrtglError(f"{self.views} views of {w}x{h} on a {pw}x{ph} panel may show {entries} samples, "
                                  f"over this GL's buffer-texture limit of {texels}: use fewer or smaller views")

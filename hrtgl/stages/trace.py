@@ -15,7 +15,7 @@ from .. import bvh as bvh_mod
 from ..errors import HrtglError
 from ..gl import GL_RGBA32UI, BufferTexture, release_framebuffer
 from .common import (HIT_TEXTURE_LIMIT, MATERIAL_BUFFER, SLOT_MATERIAL_BUFFER, SLOT_UV_BUFFER, UNIT_BVH_NODES, UNIT_HIT_TEXTURES,
-                     defines, set_camera, set_lights, set_uniform)
+                     buffer_texture_texels, defines, set_camera, set_lights, set_uniform)
 
 # shader storage bindings, clear of common.py's (0..5, with room for more)
 BVH_TRIANGLE_BUFFER = 9
@@ -120,7 +120,7 @@ class SceneBVH:
                 raise HrtglError(f"scene '{scene.name}': BRT's BVH {name} need {arr.nbytes / 2**20:.0f} MiB, over "
                                  f"this GL's {limit / 2**20:.0f} MiB storage-block limit ({slots} triangles; "
                                  f"at most about {limit // 48} triangles)")
-        texels = int(ctx.info.get("GL_MAX_TEXTURE_BUFFER_SIZE", 1 << 16))
+        texels = buffer_texture_texels(ctx)
         if 2 * nodes > texels:
             raise HrtglError(f"scene '{scene.name}': BRT's BVH has {nodes} nodes, over this GL's buffer-texture "
                              f"limit of {texels // 2} ({slots} triangles)")
