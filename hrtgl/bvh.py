@@ -6,15 +6,26 @@ into the group's space instead of rebuilding the hierarchy every frame (an
 affine map keeps the ray parameter t, so hits in different groups compare
 directly).
 
-The build is level-synchronous and vectorized: every node of one tree level is
-split in the same few numpy passes, and the triangles are partitioned with
-prefix sums (stable, so each node's triangles stay in Morton order), so the
-city's 1.5 M triangles take 4-5 s (up to 34 s on a loaded machine), not minutes.
-Nodes of more than SAH_MIN triangles split by binned SAH (surface area
-heuristic) evaluated on a sample of their triangles; smaller ones at the
-highest differing bit of their Morton codes (LBVH). Nodes that cannot be split that way, or that would make the tree
-deeper than ``max_depth``, split at their median instead, so the depth (and the
-shader's traversal stack) is bounded.
+The build is level-synchronous and vectorized: every node of one tree level is split
+in the same few numpy passes, and the triangles are partitioned with prefix sums
+(stable, so each node's triangles stay in Morton order), so the city's 1.5 M
+triangles take 9-11 s, not minutes.
+
+Every node splits by binned SAH (surface area heuristic) evaluated on a sample of at
+most SAH_SAMPLES of its triangles: on BINS planes per axis for nodes of more than
+SAH_MIN triangles, on SMALL_BINS for the smaller ones, whose levels hold nearly
+every node (the per-node bin tables are what a level's split costs). Splitting the
+small nodes at the highest differing bit of their Morton codes (LBVH), as hrtgl did
+before, builds the city in 4-5 s, but into trees whose surface-area cost (the sum
+over the nodes of their area over the root's, weighted by the tests a visit makes)
+is 16 % (city: 96.8 against 82.6) to 109 % (deep: 17.5 against 8.4) higher (knot
+21.1 against 15.9, spheres 55.4 against 45.4). HRT's trace stage in one process,
+rounds alternating, 24 views: knot at 320x240 48 -> 42 ms, city at 512x384 778 ->
+662 ms (medians of 8 and 4 rounds); the panels are the same but for the city's
+0.008 % of subpixels where a ray meets two coincident triangles at one t (the first met
+wins). Nodes that cannot be split that way, or that would make the tree deeper than
+``max_depth``, split at their median instead, so the depth (and the shader's
+traversal stack) is bounded.
 
 Layout (trace.py packs it into the shader's 32-byte node records): node i has bounds ``lo[i]``, ``hi[i]`` and
 ``count[i]``; an inner node (count 0) has its two children at ``first[i]`` and
@@ -30,9 +41,10 @@ import numpy as np
 
 from .errors import HrtglError
 
-BINS = 16            # SAH candidate planes per axis: BINS - 1
+BINS = 16            # SAH bins per axis (BINS - 1 candidate planes) of a node of more than SAH_MIN triangles
+SMALL_BINS = 8       # ... of a smaller node (the city's tree as good as with 16, its build 9 s against 13 s)
 MAX_LEAF = 4         # a node with at most this many triangles becomes a leaf
-SAH_MIN = 512        # nodes with more triangles split by binned SAH; smaller ones by Morton order
+SAH_MIN = 512        # nodes of more triangles take BINS bins, the others SMALL_BINS
 SAH_SAMPLES = 256    # triangles per node the SAH evaluates
 MAX_DEPTH = 48       # root at depth 0; the shader's stack holds one entry per level
 
@@ -62,26 +74,21 @@ def _surface(extent: np.ndarray) -> np.ndarray:
     return e[..., 0] * e[..., 1] + e[..., 1] * e[..., 2] + e[..., 2] * e[..., 0]
 
 
-def _bin_bounds(bins, b_count, elem_lo, elem_hi):
-    """Bounds of the triangles in each (node, axis, bin): (k, 3, BINS, 3) lo and hi, empty
-    bins +inf / -inf. One masked segment reduction per (axis, bin): ufunc.at would be
-    simpler but runs ~10x slower."""
-    k = len(b_count)
-    b_lo = np.full((k, 3, BINS, 3), np.inf)
-    b_hi = np.full((k, 3, BINS, 3), -np.inf)
-    both = np.concatenate([elem_lo, elem_hi], axis=1)
+def _bin_bounds(axis_key, k, n_bins, elem_lo, elem_hi):
+    """Bounds of the triangles in each (node, axis, bin) of ``k`` nodes: (k, 3, n_bins, 3) lo
+    and hi, empty bins +inf / -inf. ``axis_key``: (m, 3) each element's flat (node, axis,
+    bin) index, per axis. Per axis one stable sort by that index and one segment reduction
+    (ufunc.at would be simpler but runs ~10x slower; a masked reduction per (axis, bin)
+    took 1.7x as long with 16 bins, 1.5 M triangles in nodes of 8, and the same with 4)."""
+    flat_lo = np.full((k * 3 * n_bins, 3), np.inf)
+    flat_hi = np.full((k * 3 * n_bins, 3), -np.inf)
     for a in range(3):
-        for b in range(BINS):
-            sel = np.flatnonzero(bins[:, a] == b)
-            if len(sel) == 0:
-                continue
-            cnt = b_count[:, a, b]
-            nz = cnt > 0
-            starts = (np.cumsum(cnt) - cnt)[nz]
-            vals = both[sel]
-            b_lo[nz, a, b] = np.minimum.reduceat(vals[:, :3], starts)
-            b_hi[nz, a, b] = np.maximum.reduceat(vals[:, 3:], starts)
-    return b_lo, b_hi
+        order = np.argsort(axis_key[:, a], kind="stable")
+        key = axis_key[order, a]
+        starts = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
+        flat_lo[key[starts]] = np.minimum.reduceat(elem_lo[order], starts)
+        flat_hi[key[starts]] = np.maximum.reduceat(elem_hi[order], starts)
+    return flat_lo.reshape(k, 3, n_bins, 3), flat_hi.reshape(k, 3, n_bins, 3)
 
 
 def _morton(points: np.ndarray) -> np.ndarray:
@@ -96,16 +103,16 @@ def _morton(points: np.ndarray) -> np.ndarray:
     return code
 
 
-def _sah_splits(c, seg, offsets, cmin, scale, tri_lo, tri_hi):
+def _sah_splits(c, seg, offsets, cmin, scale, tri_lo, tri_hi, n_bins):
     """Best binned-SAH split (axis, bin) of each node from its sampled triangles: the
     left side takes bins 0..bin. bin -1: no plane separates the sampled centroids."""
     k = len(offsets)
     # the same float64 arithmetic as _sah_partition's, so samples bin as they will be split
-    bins = np.clip(((c.astype(np.float64) - cmin[seg]) * scale[seg]).astype(np.int64), 0, BINS - 1)
-    axis_key = (seg[:, None] * 3 + np.arange(3)) * BINS + bins
-    b_count = np.bincount(axis_key.ravel(), minlength=k * 3 * BINS).reshape(k, 3, BINS)
-    b_lo, b_hi = _bin_bounds(bins, b_count, tri_lo, tri_hi)
-    # left side = bins 0..i, right side = bins i+1..BINS-1, for split i = 0..BINS-2
+    bins = np.clip(((c.astype(np.float64) - cmin[seg]) * scale[seg]).astype(np.int64), 0, n_bins - 1)
+    axis_key = (seg[:, None] * 3 + np.arange(3)) * n_bins + bins
+    b_count = np.bincount(axis_key.ravel(), minlength=k * 3 * n_bins).reshape(k, 3, n_bins)
+    b_lo, b_hi = _bin_bounds(axis_key, k, n_bins, tri_lo, tri_hi)
+    # left side = bins 0..i, right side = bins i+1..n_bins-1, for split i = 0..n_bins-2
     l_cnt = np.cumsum(b_count, axis=2)[:, :, :-1]
     r_cnt = np.cumsum(b_count[:, :, ::-1], axis=2)[:, :, ::-1][:, :, 1:]
     l_area = _surface(np.maximum.accumulate(b_hi, axis=2) - np.minimum.accumulate(b_lo, axis=2))[:, :, :-1]
@@ -114,14 +121,14 @@ def _sah_splits(c, seg, offsets, cmin, scale, tri_lo, tri_hi):
     cost = np.where((l_cnt > 0) & (r_cnt > 0), l_area * l_cnt + r_area * r_cnt, np.inf).reshape(k, -1)
     best = np.argmin(cost, axis=1)
     ok = np.isfinite(cost[np.arange(k), best])
-    return np.where(ok, best // (BINS - 1), 0), np.where(ok, best % (BINS - 1), -1)
+    return np.where(ok, best // (n_bins - 1), 0), np.where(ok, best % (n_bins - 1), -1)
 
 
 def build(positions: np.ndarray, indices: np.ndarray, *, max_depth: int = MAX_DEPTH) -> BVH:
     """BVH of a triangle mesh: positions (V, 3), rounded to float32 like the GPU's copy (the
     node bounds are exact for those), indices (F, 3). Binned SAH (on at most
-    SAH_SAMPLES triangles per node) for nodes of more than SAH_MIN triangles; below that,
-    the spatial median of the Morton order (LBVH)."""
+    SAH_SAMPLES triangles per node, spread over their Morton order) at every node: on BINS
+    bins per axis for nodes of more than SAH_MIN triangles, SMALL_BINS below."""
     positions = np.asarray(positions, dtype=np.float32)
     indices = np.asarray(indices, dtype=np.int64)
     n = len(indices)
@@ -145,13 +152,13 @@ def build(positions: np.ndarray, indices: np.ndarray, *, max_depth: int = MAX_DE
     order = np.empty(n, dtype=np.int64)
 
     # The active triangles (those of the frontier's nodes, the nodes the previous level
-    # made), segment after segment, each segment sorted by Morton code: every partition
-    # below is stable, so segments stay sorted.
-    # a_box: (m, 6) float32 bounds (lo, hi); a_ids: (m, 2) int64 (triangle, Morton code).
+    # made), segment after segment, each segment in Morton order (so that a node's SAH
+    # sample spreads over its extent): every partition below is stable, so it stays so.
+    # a_box: (m, 6) float32 bounds (lo, hi); a_tri: (m,) int64 the mesh triangle.
     srt = np.argsort(t_code, kind="stable")
     a_box = np.concatenate([t_lo, t_hi], axis=1)[srt]
-    a_ids = np.stack([srt, t_code[srt]], axis=1)
-    del t_lo, t_hi, t_cen, t_code, srt
+    a_tri = srt
+    del t_lo, t_hi, t_cen, t_code
     f_id = np.array([0])
     f_start = np.array([0])                      # where each frontier segment lands in `order`
     f_count = np.array([n])
@@ -162,7 +169,6 @@ def build(positions: np.ndarray, indices: np.ndarray, *, max_depth: int = MAX_DE
         offsets = np.cumsum(f_count) - f_count
         seg = np.repeat(np.arange(k), f_count)
         rank = np.arange(len(seg)) - offsets[seg]
-        a_tri, a_code = a_ids[:, 0], a_ids[:, 1]
         a_lo, a_hi = a_box[:, :3], a_box[:, 3:]
         lo[f_id] = np.minimum.reduceat(a_lo, offsets)
         hi[f_id] = np.maximum.reduceat(a_hi, offsets)
@@ -183,15 +189,7 @@ def build(positions: np.ndarray, indices: np.ndarray, *, max_depth: int = MAX_DE
             goes_left = _sah_partition(big, seg, rank, offsets, f_count, a_box, goes_left)
         small = inner & ~big
         if small.any():
-            # LBVH: split where the highest bit in which a segment's first and last codes differ turns on
-            key = (seg << 31) | a_code           # sorted: segments in order, codes sorted inside
-            c0 = a_code[offsets]
-            c1 = a_code[offsets + f_count - 1]
-            diff = c0 ^ c1
-            h = np.frexp(np.maximum(diff, 1).astype(np.float64))[1] - 1
-            target = (np.arange(k) << 31) | ((c1 >> h) << h)
-            m_left = np.where(diff > 0, np.searchsorted(key, target, side="left") - offsets, half)
-            goes_left = np.where(small[seg], rank < m_left[seg], goes_left)
+            goes_left = _sah_partition(small, seg, rank, offsets, f_count, a_box, goes_left, SMALL_BINS)
         # keep the depth bounded: a node too deep for lopsided splits halves instead
         need = np.ceil(np.log2(f_count / MAX_LEAF)).astype(np.int64)
         halve = (depth + need >= max_depth)[seg]
@@ -212,7 +210,7 @@ def build(positions: np.ndarray, indices: np.ndarray, *, max_depth: int = MAX_DE
         perm = np.empty(int(kept.sum()), dtype=np.int64)
         perm[dest] = np.flatnonzero(keep)            # one 1-D scatter, then row gathers (faster)
         a_box = np.take(a_box, perm, axis=0)
-        a_ids = np.take(a_ids, perm, axis=0)
+        a_tri = np.take(a_tri, perm)
 
         ids = f_id[inner]
         child = used + 2 * np.arange(len(ids))
@@ -228,7 +226,7 @@ def build(positions: np.ndarray, indices: np.ndarray, *, max_depth: int = MAX_DE
     return BVH(lo=lo[:used], hi=hi[:used], first=first[:used], count=count[:used], order=order, depth=depth)
 
 
-def _sah_partition(big, seg, rank, offsets, counts, box, goes_left):
+def _sah_partition(big, seg, rank, offsets, counts, box, goes_left, n_bins=BINS):
     """goes_left with the binned-SAH split of every ``big`` node (chosen on at most
     SAH_SAMPLES of its triangles, evenly spread over its Morton order)."""
     e_big = big[seg]
@@ -244,13 +242,13 @@ def _sah_partition(big, seg, rank, offsets, counts, box, goes_left):
     cmin = np.minimum.reduceat(s_cen, s_off).astype(np.float64)
     cmax = np.maximum.reduceat(s_cen, s_off).astype(np.float64)
     extent = cmax - cmin
-    scale = np.where(extent > 0, BINS / np.where(extent > 0, extent, 1.0), 0.0)
-    axis, split = _sah_splits(s_cen, s_seg, s_off, cmin, scale, s_box[:, :3], s_box[:, 3:])
+    scale = np.where(extent > 0, n_bins / np.where(extent > 0, extent, 1.0), 0.0)
+    axis, split = _sah_splits(s_cen, s_seg, s_off, cmin, scale, s_box[:, :3], s_box[:, 3:], n_bins)
     elems = np.flatnonzero(e_big)
     b_seg = remap[seg[elems]]
     ax = axis[b_seg]
     x = (0.5 * (box[elems, ax] + box[elems, ax + 3])).astype(np.float64)
-    bins = np.clip(((x - cmin[b_seg, ax]) * scale[b_seg, ax]).astype(np.int64), 0, BINS - 1)
+    bins = np.clip(((x - cmin[b_seg, ax]) * scale[b_seg, ax]).astype(np.int64), 0, n_bins - 1)
     e_split = split[b_seg]
     out = goes_left.copy()
     out[elems] = np.where(e_split >= 0, bins <= e_split, goes_left[elems])

@@ -103,7 +103,7 @@ def test_bvh_is_well_formed(kind):
     b = bvh.build(pos, idx)
     check_bvh(b, pos, idx)
     assert b.depth <= bvh.MAX_DEPTH
-    if kind == "knot":       # a SAH/LBVH tree over 1 K triangles is shallow, not a list
+    if kind == "knot":       # a SAH tree over 1 K triangles is shallow, not a list
         assert b.depth <= 16
 
 
