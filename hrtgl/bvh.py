@@ -14,7 +14,8 @@ triangles take 9-11 s, not minutes.
 Every node splits by binned SAH (surface area heuristic) evaluated on a sample of at
 most SAH_SAMPLES of its triangles: on BINS planes per axis for nodes of more than
 SAH_MIN triangles, on SMALL_BINS for the smaller ones, whose levels hold nearly
-every node (the per-node bin tables are what a level's split costs). Splitting the
+every node (the per-node bin tables are what a level's split costs); a node of at
+most TINY splits at the median of its Morton order. Splitting the
 small nodes at the highest differing bit of their Morton codes (LBVH), as hrtgl did
 before, builds the city in 4-5 s, but into trees whose surface-area cost (the sum
 over the nodes of their area over the root's, weighted by the tests a visit makes)
@@ -43,8 +44,10 @@ from .errors import HrtglError
 
 BINS = 16            # SAH bins per axis (BINS - 1 candidate planes) of a node of more than SAH_MIN triangles
 SMALL_BINS = 8       # ... of a smaller node (the city's tree as good as with 16, its build 9 s against 13 s)
-MAX_LEAF = 4         # a node with at most this many triangles becomes a leaf
+MAX_LEAF = 2         # a node with at most this many triangles becomes a leaf (the leaf loop runs
+                     # MAX_LEAF tests in every lane: 4 cost the city's trace 17 % more, deep's 20 %)
 SAH_MIN = 512        # nodes of more triangles take BINS bins, the others SMALL_BINS
+TINY = 4             # a node of at most this many triangles splits at its Morton median (its SAH costs the build)
 SAH_SAMPLES = 256    # triangles per node the SAH evaluates
 MAX_DEPTH = 48       # root at depth 0; the shader's stack holds one entry per level
 
@@ -128,7 +131,8 @@ def build(positions: np.ndarray, indices: np.ndarray, *, max_depth: int = MAX_DE
     """BVH of a triangle mesh: positions (V, 3), rounded to float32 like the GPU's copy (the
     node bounds are exact for those), indices (F, 3). Binned SAH (on at most
     SAH_SAMPLES triangles per node, spread over their Morton order) at every node: on BINS
-    bins per axis for nodes of more than SAH_MIN triangles, SMALL_BINS below."""
+    bins per axis for nodes of more than SAH_MIN triangles, SMALL_BINS below, but for nodes of
+    at most TINY, which split at their Morton median."""
     positions = np.asarray(positions, dtype=np.float32)
     indices = np.asarray(indices, dtype=np.int64)
     n = len(indices)
@@ -187,7 +191,7 @@ def build(positions: np.ndarray, indices: np.ndarray, *, max_depth: int = MAX_DE
         big = inner & (f_count > SAH_MIN)
         if big.any():
             goes_left = _sah_partition(big, seg, rank, offsets, f_count, a_box, goes_left)
-        small = inner & ~big
+        small = inner & ~big & (f_count > TINY)
         if small.any():
             goes_left = _sah_partition(small, seg, rank, offsets, f_count, a_box, goes_left, SMALL_BINS)
         # keep the depth bounded: a node too deep for lopsided splits halves instead
