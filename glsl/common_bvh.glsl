@@ -281,19 +281,27 @@ void trace_group(int group, vec3 o_world, vec3 d_world, inout Hit hit) {
     }
 }
 
-Hit trace(vec3 o, vec3 d) {
+Hit no_hit() {
     Hit hit;
     hit.t = far_plane;
     hit.tri = -1;
     hit.group = -1;
     hit.uv = vec2(0.0);
     hit.front = true;
+    return hit;
+}
+
+Hit trace(vec3 o, vec3 d) {
+    Hit hit = no_hit();
     for (int i = 0; i < GROUP_COUNT; ++i) trace_group(i, o, d, hit);
     return hit;
 }
 
 // The ray of view n's pixel centre (window coordinates; size: the view's), d (view depth 1
-// at t = 1): covering what the rasterizer would (raster_covers).
+// at t = 1): covering what the rasterizer would (raster_covers). One traversal a pass of
+// the loop: the first, and one more wherever more pending hits were met than kept and
+// the rasterizer covers neither of those kept (one copy of the traversal in the shader,
+// where the retrace had a second; the same hits, and the same speed within the noise).
 Hit trace_pixel(vec3 o, vec3 d, int n, vec2 centre, vec2 size) {
     tie_rule = true;
     tie_view = n;
@@ -301,10 +309,12 @@ Hit trace_pixel(vec3 o, vec3 d, int n, vec2 centre, vec2 size) {
     tie_size = size;
     tie_after_t = -1.0;   // before any hit (t >= near_plane > 0)
     tie_after_slot = -1;
-    tie_pending = 0;
-    tie_overflow = false;
-    Hit hit = trace(o, d);
-    while (true) {
+    Hit hit = no_hit();
+    bool again = true;
+    while (again) {
+        tie_pending = 0;
+        tie_overflow = false;
+        for (int i = 0; i < GROUP_COUNT; ++i) trace_group(i, o, d, hit);   // hit: the decided one so far
         // the nearer first: pend0 and pend1 are not in order
         bool first0 = !later(pend0.t, pend0.slot, pend1.t, pend1.slot);
         Pending near = first0 || tie_pending < 2 ? pend0 : pend1;
@@ -312,12 +322,9 @@ Hit trace_pixel(vec3 o, vec3 d, int n, vec2 centre, vec2 size) {
         bool taken = tie_pending > 0 && take_if_covered(near, hit);
         taken = taken || (tie_pending > 1 && take_if_covered(far, hit));
         // the dropped ones lie behind both kept: only where neither is covered do they count
-        if (taken || !tie_overflow) break;
+        again = !taken && tie_overflow;
         tie_after_t = far.t;
         tie_after_slot = far.slot;
-        tie_pending = 0;
-        tie_overflow = false;
-        for (int i = 0; i < GROUP_COUNT; ++i) trace_group(i, o, d, hit);   // hit: the decided one still
     }
     tie_rule = false;
     return hit;
