@@ -70,6 +70,15 @@ class BVH:
     def leaves(self) -> int:
         return int(np.count_nonzero(self.count))
 
+    def surface_area_cost(self) -> float:
+        """The tree's expected traversal work for a ray through the root (the measure the
+        SAH splits minimize): over the nodes, each one's surface area over the root's,
+        times the tests a visit makes (2 boxes for an inner node, MAX_LEAF triangles for
+        a leaf: the shader's leaf loop runs them all)."""
+        area = _surface(self.hi.astype(np.float64) - self.lo)
+        inner = self.count == 0
+        return float((2.0 * area[inner].sum() + MAX_LEAF * area[~inner].sum()) / area[0])
+
 
 def _surface(extent: np.ndarray) -> np.ndarray:
     """Half the surface area of boxes with the given extents (..., 3); empty boxes count 0."""

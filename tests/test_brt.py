@@ -107,6 +107,20 @@ def test_bvh_is_well_formed(kind):
         assert b.depth <= 16
 
 
+def test_small_nodes_split_by_surface_area():
+    # the knot scene (1 K triangles and a floor) lies in nodes of under SAH_MIN below the
+    # root: splitting those at the highest differing bit of their Morton codes, as hrtgl
+    # once did, gave a tree of cost 21.1 (with leaves of 4); the SAH tree costs 15.9
+    pos, idx, base = [], [], 0
+    for obj in load_scene(SCENES / "knot.toml").objects:
+        mesh, m = build_mesh(obj), obj.model_matrix()
+        pos.append(mesh.positions.astype(np.float64) @ m[:3, :3].T + m[:3, 3])
+        idx.append(mesh.indices.astype(np.int64) + base)
+        base += len(mesh.positions)
+    b = bvh.build(np.concatenate(pos).astype(np.float32), np.concatenate(idx))
+    assert b.surface_area_cost() < 18.0
+
+
 def test_bvh_depth_is_bounded():
     rng = np.random.default_rng(2)
     # exponentially spaced triangles pull SAH splits far off-centre
