@@ -15,16 +15,18 @@ Every node splits by binned SAH (surface area heuristic) evaluated on a sample o
 most SAH_SAMPLES of its triangles: on BINS planes per axis for nodes of more than
 SAH_MIN triangles, on SMALL_BINS for the smaller ones, whose levels hold nearly
 every node (the per-node bin tables are what a level's split costs); a node of at
-most TINY splits at the median of its Morton order. Splitting the
-small nodes at the highest differing bit of their Morton codes (LBVH), as hrtgl did
-before, builds the city in 4-5 s, but into trees whose surface-area cost (the sum
-over the nodes of their area over the root's, weighted by the tests a visit makes)
-is 16 % (city: 96.8 against 82.6) to 109 % (deep: 17.5 against 8.4) higher (knot
-21.1 against 15.9, spheres 55.4 against 45.4). HRT's trace stage in one process,
-rounds alternating, 24 views: knot at 320x240 48 -> 42 ms, city at 512x384 778 ->
-662 ms (medians of 8 and 4 rounds); the panels are the same but for the city's
-0.008 % of subpixels where a ray meets two coincident triangles at one t (the first met
-wins). Nodes that cannot be split that way, or that would make the tree deeper than
+most TINY splits at the median of its Morton order. Splitting the small nodes at the
+highest differing bit of their Morton codes (LBVH), as hrtgl did before, builds the
+city in 4-5 s, but into trees whose surface-area cost (the sum over the nodes of
+their area over the root's, weighted by the tests a visit makes) is 16 % (city: 96.8
+against 82.6) to 109 % (deep: 17.5 against 8.4) higher (knot 21.1 against 15.9,
+spheres 55.4 against 45.4; leaves of 4 in both). HRT's trace stage in one process,
+rounds alternating, 24 views, leaves of 4: knot at 320x240 48 -> 42 ms, city at
+512x384 778 -> 662 ms (medians of 8 and 4 rounds). The panels stay the same but
+where a ray meets two coincident triangles at one t, and the first met wins: 0.008 %
+of the city's subpixels at 24 views of 512x384; at the seed rig the city's mean PSNR
+against ECVIR moved by -0.07 dB, the materials scene's by -0.01, the others' not at
+all. Nodes that cannot be split that way, or that would make the tree deeper than
 ``max_depth``, split at their median instead, so the depth (and the shader's
 traversal stack) is bounded.
 
@@ -43,11 +45,11 @@ import numpy as np
 from .errors import HrtglError
 
 BINS = 16            # SAH bins per axis (BINS - 1 candidate planes) of a node of more than SAH_MIN triangles
-SMALL_BINS = 8       # ... of a smaller node (the city's tree as good as with 16, its build 9 s against 13 s)
+SMALL_BINS = 8       # ... of a smaller node (with leaves of 4, the city's tree as good as with 16, built in 9 s, not 13)
 MAX_LEAF = 2         # a node with at most this many triangles becomes a leaf (the leaf loop runs
                      # MAX_LEAF tests in every lane: 4 cost the city's trace 17 % more, deep's 20 %)
 SAH_MIN = 512        # nodes of more triangles take BINS bins, the others SMALL_BINS
-TINY = 4             # a node of at most this many triangles splits at its Morton median (its SAH costs the build)
+TINY = 4             # a node of at most this many splits at its Morton median (SAH there: the city's build 3 s longer, its tree no better)
 SAH_SAMPLES = 256    # triangles per node the SAH evaluates
 MAX_DEPTH = 48       # root at depth 0; the shader's stack holds one entry per level
 
