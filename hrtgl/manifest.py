@@ -45,7 +45,7 @@ class Job:
     fit: bool = False
 
     def renderer(self, **kwargs):
-        """A Renderer for this job (``kwargs``: ctx, meshes)."""
+        """A Renderer for this job (``kwargs``: ctx, meshes, status)."""
         from .renderer import Renderer
         return Renderer(self.scene, self.display, self.rig, method=self.method, fill=self.fill,
                         free_space=self.free_space, panel_pass=self.panel_pass, resolve=self.resolve, **kwargs)

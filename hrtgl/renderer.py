@@ -53,13 +53,15 @@ class Renderer:
     ``shown_only``: an HRT panel frame traces (resolve 'trace') and, on the two-pass
     path, shades only the dense pixels the panel shows (stages/shown.py; the same panel,
     bit for bit); views() always traces and shades every pixel. False: every pixel for the
-    panel too.
+    panel too. ``status``: called with a one-line message before long one-time work (the
+    BVH of a scene of 100 K triangles or more, methods/brt.py BVH_NOTICE_TRIANGLES: the city's
+    1.5 M triangles about 10 s on two llvmpipe cores); the commands print it.
     """
 
     def __init__(self, scene: Scene, display: Display, rig: Rig | None = None, *, method: str = "hrt",
                  fill: str = DEFAULT_FILL, free_space: bool | None = DEFAULT_FREE_SPACE, ctx=None, warp_refs: int | None = None,
                  panel_pass: str = "auto", resolve: str = DEFAULT_RESOLVE, meshes=None, shown_only: bool = True,
-                 **rig_overrides):
+                 status=None, **rig_overrides):
         self._check_method(method)
         self._check_fill(fill)
         self._check_resolve(resolve)
@@ -73,6 +75,7 @@ class Renderer:
         self._free_space = None if free_space is None else bool(free_space)
         self.warp_refs = warp_refs
         self.shown_only = bool(shown_only)
+        self.status = status
         self._own_ctx = ctx is None
         self.ctx = ctx if ctx is not None else create_context()
         self.programs = ProgramCache(self.ctx)
@@ -208,7 +211,7 @@ class Renderer:
                 panel_map=self.panel_map, scene_defs=self.scene_defs, scene=self.scene, panel_size=self.display.size,
                 rig=self.rig, cams=self.cams, layout=self.layout, view_buffer=self.view_buffer,
                 ref_buffer=self.ref_buffer, fill=self.fill, resolve=self.resolve, free_space=self.free_space,
-                warp_refs=self.warp_refs, panel_pass=self.panel_pass, shown_only=self.shown_only)
+                warp_refs=self.warp_refs, panel_pass=self.panel_pass, shown_only=self.shown_only, status=self.status)
         return self._inputs
 
     def method_impl(self, method: str | None = None):

@@ -311,3 +311,20 @@ def test_multi_material_textured_scene_matches_ecvir(ctx, small_display):
         truth = r.views(0, method="ecvir")
     assert psnr_per_view(views, truth).min() >= 50.0
     assert np.mean(np.abs(views.astype(np.int16) - truth.astype(np.int16)).max(axis=-1) > 2) <= 0.02
+
+
+def test_status_note_before_a_large_scenes_bvh(ctx, small_display, knot):
+    """The Renderer's status callback hears once, before the build, that a large scene's BVH
+    is being built (it takes seconds); a small scene's builds without a note."""
+    notes = []
+    bumpy = load_scene(SCENES / "bumpy.toml")
+    with Renderer(bumpy, small_display, method="brt", ctx=ctx, views=4, view_size=(32, 24), status=notes.append) as r:
+        assert notes == []                       # nothing is built before a frame needs it
+        r.panel(0)
+        r.panel(1)
+        triangles = r.geometry.triangles
+    assert triangles >= 100_000
+    assert len(notes) == 1 and f"{triangles:,} triangles" in notes[0] and "BVH" in notes[0]
+    with Renderer(knot, small_display, method="brt", ctx=ctx, views=4, view_size=(32, 24), status=notes.append) as r:
+        r.panel(0)
+    assert len(notes) == 1

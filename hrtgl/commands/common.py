@@ -62,7 +62,8 @@ def add_scene_args(p, methods=True, scene_optional=False) -> None:
                         "depth range (at most 1 view pixel between neighbouring views)")
     p.add_argument("--quiet", action="store_true",
                    help="no warnings on stderr (geometry too near the rig, the camera inside a mesh, depth far "
-                        "outside the display's comfortable range, a mesh file cut off); they are still recorded")
+                        "outside the display's comfortable range, a mesh file cut off; they are still recorded), "
+                        "nor the note before a large scene's BVH is built")
 
 
 def refs_arg(text: str):
@@ -120,6 +121,15 @@ def _load(args, with_meshes: bool):
                                   viewing_angle=args.viewing_angle, zero_parallax=args.zero_parallax)
         print(f"hrtgl: {fitted.describe()}", file=sys.stderr)
     return scene, display, meshes
+
+
+def status_printer(args):
+    """Where a Renderer's one-line notes before long one-time work go (its ``status``):
+    stderr, as ``hrtgl: ...``, unless --quiet or --no-progress."""
+    if getattr(args, "quiet", False) or getattr(args, "no_progress", False):
+        return None
+    import sys
+    return lambda line: print(f"hrtgl: {line}", file=sys.stderr, flush=True)
 
 
 def preflight_warnings(args, scene, display, rig, meshes, frames) -> list[str]:

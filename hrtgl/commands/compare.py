@@ -11,7 +11,7 @@ from ..metrics import count_nonfinite, psnr_per_view
 from ..output import write_json
 from ..renderer import Renderer
 from .common import (add_free_space_arg, add_panel_pass_arg, add_scene_args, cpu_count, frame_range, git_commit,
-                     load_inputs_and_meshes, positive_int, preflight_warnings, rig_overrides, rig_record)
+                     load_inputs_and_meshes, positive_int, preflight_warnings, rig_overrides, rig_record, status_printer)
 
 
 def add_parser(sub):
@@ -59,7 +59,7 @@ def run(args) -> int:
     frames = frame_range(args.frames)
     rig = resolve_rig(scene, display, **rig_overrides(args))
     with Renderer(scene, display, rig, method=args.method, fill=args.fill, free_space=args.free_space,
-                  panel_pass=args.panel_pass, resolve=args.resolve, meshes=meshes) as r:
+                  panel_pass=args.panel_pass, resolve=args.resolve, meshes=meshes, status=status_printer(args)) as r:
         warnings = preflight_warnings(args, scene, display, rig, meshes, frames)
         print(f"{scene.name}: {args.method} vs ecvir, {rig.views} views of {rig.view_size[0]}x{rig.view_size[1]}, "
               f"{rig.refs} refs {list(rig.ref_views)}, fill {args.fill}, resolve {args.resolve}, panel {display.width}x{display.height}, "

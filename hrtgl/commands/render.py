@@ -9,7 +9,7 @@ from ..manifest import RENDER_MANIFEST, Manifest, Resumed, resume, write_frame
 from ..output import make_quilt, png_bytes, prepare_out_dir, refuse_overwrite, remove_stale_temps, write_json
 from ..rig import resolve_rig
 from .common import (add_batch_args, batch_job, check_batch_args, cpu_count, frame_range, load_inputs_and_meshes,
-                     positive_int, preflight_warnings, rig_overrides, video_target)
+                     positive_int, preflight_warnings, rig_overrides, status_printer, video_target)
 
 
 def add_parser(sub):
@@ -69,7 +69,7 @@ def run(args) -> int:
         print(out / job.files(frames[-1], numbered)[0])
         print(f"all {len(frames)} frames verified; nothing to render")
         return 0
-    with job.renderer(meshes=meshes) as r:
+    with job.renderer(meshes=meshes, status=status_printer(args)) as r:
         record["warnings"] = preflight_warnings(args, scene, display, rig, meshes, frames)
         record["renderer"] = r.renderer_string
         record["panel_path"] = r.panel_pass_for()
@@ -109,7 +109,7 @@ def render_video(args, job, frames: range) -> int:
     refuse_overwrite([path, sidecar], args.force)
     record = job.record(sys.argv)
     record.update(renderer=None, cpu_count=cpu_count(), params=job.params(), video=None, frames=[])
-    with job.renderer() as r:
+    with job.renderer(status=status_printer(args)) as r:
         record["renderer"] = r.renderer_string
         record["panel_path"] = r.panel_pass_for()
         try:

@@ -67,7 +67,8 @@ class FrameInputs:
     and the references' camera records), and the options ``fill``, ``resolve``,
     ``free_space`` (resolved), ``warp_refs``, ``panel_pass`` (as asked: fused, two-pass or
     auto) and ``shown_only`` (an HRT panel frame traces, and on the two-pass path shades,
-    only the pixels the panel shows)."""
+    only the pixels the panel shows); ``status``: the Renderer's callback for a one-line
+    message before long one-time work, or None."""
     ctx: moderngl.Context
     programs: ProgramCache
     timer: StageTimer
@@ -88,6 +89,7 @@ class FrameInputs:
     warp_refs: int | None
     panel_pass: str
     shown_only: bool = True
+    status: object = None
 
 
 def panel_path(method: type, panel_pass: str, rig, display, shown_only: bool = True) -> str:

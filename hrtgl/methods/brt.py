@@ -12,6 +12,8 @@ from __future__ import annotations
 from ..stages.trace import RayTracer, SceneBVH
 from .base import Method, register
 
+BVH_NOTICE_TRIANGLES = 100_000   # the BVH of a scene this large takes a second or more to build: say so first
+
 
 @register
 class BRT(Method):
@@ -21,6 +23,9 @@ class BRT(Method):
         f = self.inputs
 
         def build():
+            triangles = f.geometry.triangles
+            if f.status is not None and triangles >= BVH_NOTICE_TRIANGLES:
+                f.status(f"building the ray-tracing BVH over {triangles:,} triangles (once per scene; seconds)")
             with f.timer.stage("bvh"):
                 return SceneBVH(f.ctx, f.scene, f.geometry)
         return f.stages.get("brt_bvh", (), build)

@@ -43,7 +43,8 @@ class SceneSource:
         self._panel_path = None   # the renderer's last panel path, to say when 'auto' re-picks
 
     def open(self, ctx, say) -> None:
-        self.live = Renderer(self.scene, self.display, self.rig, ctx=ctx, **self.options)
+        self.live = Renderer(self.scene, self.display, self.rig, ctx=ctx, status=lambda line: say(f"player: {line}"),
+                             **self.options)
         self.programs = self.live.programs
         self.say = say
 
