@@ -125,11 +125,13 @@ def _load(args, with_meshes: bool):
 
 def status_printer(args):
     """Where a Renderer's one-line notes before long one-time work go (its ``status``):
-    stderr, as ``hrtgl: ...``, unless --quiet or --no-progress."""
+    stderr, as ``hrtgl: ...``, unless --quiet or --no-progress (through tqdm, so that a
+    progress bar on stderr is redrawn below the line, not broken by it)."""
     if getattr(args, "quiet", False) or getattr(args, "no_progress", False):
         return None
     import sys
-    return lambda line: print(f"hrtgl: {line}", file=sys.stderr, flush=True)
+    from tqdm import tqdm
+    return lambda line: tqdm.write(f"hrtgl: {line}", file=sys.stderr)
 
 
 def preflight_warnings(args, scene, display, rig, meshes, frames) -> list[str]:
