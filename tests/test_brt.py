@@ -316,15 +316,24 @@ def test_multi_material_textured_scene_matches_ecvir(ctx, small_display):
 def test_status_note_before_a_large_scenes_bvh(ctx, small_display, knot):
     """The Renderer's status callback hears once, before the build, that a large scene's BVH
     is being built (it takes seconds); a small scene's builds without a note."""
-    notes = []
+    notes, live = [], {}
+
+    def note(line):   # the frame's stages so far: the build is not among them yet
+        notes.append((line, "bvh" in live["r"].timer.times))
+
     bumpy = load_scene(SCENES / "bumpy.toml")
-    with Renderer(bumpy, small_display, method="brt", ctx=ctx, views=4, view_size=(32, 24), status=notes.append) as r:
-        assert notes == []                       # nothing is built before a frame needs it
+    with Renderer(bumpy, small_display, method="brt", ctx=ctx, views=4, view_size=(32, 24), status=note) as r:
+        live["r"] = r
         r.panel(0)
+        assert "bvh" in r.timings                # this frame built it
         r.panel(1)
         triangles = r.geometry.triangles
     assert triangles >= 100_000
-    assert len(notes) == 1 and f"{triangles:,} triangles" in notes[0] and "BVH" in notes[0]
-    with Renderer(knot, small_display, method="brt", ctx=ctx, views=4, view_size=(32, 24), status=notes.append) as r:
+    assert len(notes) == 1
+    line, built = notes[0]
+    assert not built and f"{triangles:,} triangles" in line and "BVH" in line
+    with Renderer(knot, small_display, method="brt", ctx=ctx, views=4, view_size=(32, 24), status=note) as r:
+        live["r"] = r
         r.panel(0)
+        assert "bvh" in r.timings
     assert len(notes) == 1
