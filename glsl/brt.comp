@@ -35,8 +35,8 @@ vec3 shade_pixel(int n, ivec2 px) {
     int m = hit_material(hit);
     vec3 tex = hit_texture_color(hit, m, eye, d, view_point(vec3(0.0), n, centre + vec2(1.0, 0.0), vec2(view_size), 1.0),
                                  view_point(vec3(0.0), n, centre + vec2(0.0, 1.0), vec2(view_size), 1.0)).rgb;
-    return blinn_phong(eye + d * hit.t, hit_normal(hit), eye, materials[m].diffuse.rgb * tex,
-                       materials[m].specular.rgb, materials[m].specular.a);
+    return blinn_phong(eye + d * hit.t, hit_normal(hit), eye, material_diffuse(m).rgb * tex,
+                       material_specular(m).rgb, material_specular(m).a);
 }
 
 #if BRT_MODE == BRT_PANEL

@@ -21,13 +21,13 @@ vec3 shade_dense(int view, ivec2 px) {
     DensePartner p = dense_partner(k, view, px, za);
     uvec4 sb = texelFetch(ref_attributes, p.b, 0);
     DenseLookup q = dense_weights(k, p, za, sample_z(sb), attribute_z(sb) > 0.0);
-    MaterialRecord ma = materials[attribute_material(sa)];
-    MaterialRecord mb = materials[attribute_material(sb)];
+    int ma = attribute_material(sa), mb = attribute_material(sb);
+    vec4 spec_a = material_specular(ma), spec_b = material_specular(mb);
     vec3 na = attribute_normal(sa);
     vec3 n = safe_normalize(mix(na, attribute_normal(sb), q.t), na);
-    vec3 kd = mix(ma.diffuse.rgb * attribute_texture_color(sa), mb.diffuse.rgb * attribute_texture_color(sb), q.t);
-    vec3 ks = mix(ma.specular.rgb, mb.specular.rgb, q.t);
-    float shininess = mix(ma.specular.a, mb.specular.a, q.t);
+    vec3 kd = mix(material_diffuse(ma).rgb * attribute_texture_color(sa), material_diffuse(mb).rgb * attribute_texture_color(sb), q.t);
+    vec3 ks = mix(spec_a.rgb, spec_b.rgb, q.t);
+    float shininess = mix(spec_a.a, spec_b.a, q.t);
     vec3 eye = view_eye(view);
     vec3 p_world = view_point(eye, view, vec2(px) + 0.5, vec2(view_size), q.z);
     vec3 color = blinn_phong(p_world, n, eye, kd, ks, shininess);

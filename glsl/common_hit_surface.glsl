@@ -28,7 +28,7 @@ vec2 plane_barycentrics(int slot, vec3 o, vec3 d) {
 // texture here (untextured, or past the HIT_TEXTURES the stage binds): rgb is then 1.
 vec4 hit_texture_color(Hit hit, int material, vec3 o, vec3 d, vec3 d_dx, vec3 d_dy) {
 #if HIT_TEXTURES > 0
-    int k = int(materials[material].texture_mean.w);
+    int k = int(material_texture_mean(material).w);
     if (k < 0 || k >= HIT_TEXTURES) return vec4(1.0, 1.0, 1.0, 0.0);
     mat4 m = groups[hit.group].to_group;
     vec3 og = (m * vec4(o, 1.0)).xyz;

@@ -88,11 +88,11 @@ void main() {
                                          view_point(vec3(0.0), view, centre + vec2(0.0, 1.0), vec2(view_size), 1.0));
 #if TEXTURES_PAST_BOUND
         vec3 tex = sampled.a > 0.0 ? sampled.rgb
-                 : texture_color_from_references(view, px, hit.t, materials[material].texture_mean.rgb);
+                 : texture_color_from_references(view, px, hit.t, material_texture_mean(material).rgb);
 #else
         // every texture is bound: a = 0 is an untextured part (llvmpipe would run the
         // references' lookup for every ray all the same, whatever the branch)
-        vec3 tex = sampled.a > 0.0 ? sampled.rgb : materials[material].texture_mean.rgb;
+        vec3 tex = sampled.a > 0.0 ? sampled.rgb : material_texture_mean(material).rgb;
 #endif
         imageStore(traced_attributes, traced_sample_at(uint(i), ref_size),
                    encode_attributes(hit_normal(hit), tex, material, hit.t));

@@ -132,11 +132,11 @@ class HRT(Method):
         # this frame's edges.comp ran over the shown list (prepare), so it flagged the surface blocks
         blocks = dense.trace_list is not None and dense.trace_list.shown is not None
         self.render_dense_panel(framebuffer, self.shading(), "shade_interleave", "shade",
-                                f.view_buffer, self.gbuffers(), dense, f.geometry.material_buffer,
+                                f.view_buffer, self.gbuffers(), dense, f.geometry,
                                 shown=self.shown_samples() if f.shown_only else None, surface_blocks=blocks)
 
     def views(self):
         f = self.inputs
         with f.timer.stage("shade_views"):
             return self.shading().render_views(f.scene, f.cams, f.view_buffer, self.gbuffers(), self.dense(),
-                                               f.geometry.material_buffer)
+                                               f.geometry)

@@ -17,7 +17,8 @@ import numpy as np
 
 from ..meshes import MeshData, build_mesh
 from ..scene import Scene
-from .common import UNIT_DIFFUSE_MAP, set_matrix, set_uniform
+from .. import gl
+from .common import UNIT_DIFFUSE_MAP, UNIT_MATERIALS, set_matrix, set_uniform
 
 
 class SceneGeometry:
@@ -71,6 +72,12 @@ class SceneGeometry:
             [[*m.diffuse, 0.0, *m.specular, m.shininess, *mean, slot]
              for (m, _), mean, slot in zip(self._material_index, means, slots)], dtype=np.float32)
         self.material_buffer = ctx.buffer(self.material_records.tobytes())
+        # read as RGBA32F texels, 3 per record (glsl/common_materials.glsl)
+        self.material_texels = gl.BufferTexture(self.material_buffer, gl.GL_RGBA32F)
+
+    def bind_materials(self) -> None:
+        """The material table, for a pass that reads it (glsl/common_materials.glsl)."""
+        self.material_texels.use(UNIT_MATERIALS)
 
     @property
     def triangles(self) -> int:
@@ -215,6 +222,9 @@ class SceneGeometry:
         set_uniform(prog, "material_index", index)
 
     def release(self):
+        if getattr(self, "material_texels", None) is not None:
+            self.material_texels.release()
+            self.material_texels = None
         if getattr(self, "material_buffer", None) is not None:
             self.material_buffer.release()
             self.material_buffer = None

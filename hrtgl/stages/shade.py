@@ -24,7 +24,7 @@ import numpy as np
 
 from .. import gl
 from ..errors import HrtglError
-from .common import (COLOR_IMAGE, MATERIAL_BUFFER, SHADE_LIST_STEPS, SURFACE_BLOCK, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS,
+from .common import (COLOR_IMAGE, SHADE_LIST_STEPS, SURFACE_BLOCK, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS,
                      UNIT_REF_ATTRIBUTES, VIEW_BUFFER, barrier, defines, read_layers, run_over_list, set_camera,
                      set_lights, set_uniform)
 
@@ -200,8 +200,8 @@ class DenseViewPasses:
 
 class DeferredShading(DenseViewPasses):
     """HRT: Blinn-Phong shading of the reference G-buffer samples the dense views point to.
-    Inputs: ``view_buffer`` (per-view eyes), ``gbuffers``, ``dense``, ``materials`` (the
-    scene's material table buffer, SceneGeometry.material_buffer)."""
+    Inputs: ``view_buffer`` (per-view eyes), ``gbuffers``, ``dense``, ``geometry`` (the
+    scene's SceneGeometry: its material table)."""
 
     def __init__(self, ctx, programs, layout, refs: int, scene_defs: dict, sizes: dict, hole_links: bool = True):
         """``sizes``: stage_sizes(cams). ``hole_links``: the dense views may hold holes filled
@@ -209,10 +209,10 @@ class DeferredShading(DenseViewPasses):
         super().__init__(ctx, programs, dict(N_REFS=refs, HOLE_LINKS=int(hole_links), **scene_defs, **sizes, **layout.defines()),
                          "shade_interleave.frag", "shade_views.frag", "shade_list.comp")
 
-    def _prepare(self, prog, scene, cams, view_buffer, gbuffers, dense, materials):
+    def _prepare(self, prog, scene, cams, view_buffer, gbuffers, dense, geometry):
         gbuffers.bind()
         view_buffer.bind_to_storage_buffer(VIEW_BUFFER)
-        materials.bind_to_storage_buffer(MATERIAL_BUFFER)
+        geometry.bind_materials()
         for name, unit in (("ref_attributes", UNIT_REF_ATTRIBUTES), ("dense_keys", UNIT_DENSE_KEYS),
                            ("dense_links", UNIT_DENSE_LINKS)):
             set_uniform(prog, name, unit)

@@ -14,7 +14,7 @@ import numpy as np
 from .. import bvh as bvh_mod
 from ..errors import HrtglError
 from ..gl import GL_RGBA32UI, BufferTexture, release_framebuffer
-from .common import (HIT_TEXTURE_LIMIT, MATERIAL_BUFFER, SLOT_MATERIAL_BUFFER, SLOT_UV_BUFFER, UNIT_BVH_NODES, UNIT_HIT_TEXTURES,
+from .common import (HIT_TEXTURE_LIMIT, SLOT_MATERIAL_BUFFER, SLOT_UV_BUFFER, UNIT_BVH_NODES, UNIT_HIT_TEXTURES,
                      buffer_texture_texels, defines, set_camera, set_lights, set_uniform)
 
 # shader storage bindings, clear of common.py's (0..5, with room for more)
@@ -187,7 +187,7 @@ class SceneBVH:
         self.normals.bind_to_storage_buffer(BVH_NORMAL_BUFFER)
         self.group_buffer.bind_to_storage_buffer(BRT_GROUP_BUFFER)
         self.slot_materials.bind_to_storage_buffer(SLOT_MATERIAL_BUFFER)
-        self.geometry.material_buffer.bind_to_storage_buffer(MATERIAL_BUFFER)
+        self.geometry.bind_materials()
         if self.hit_textures:
             self.slot_uvs.bind_to_storage_buffer(SLOT_UV_BUFFER)
             units = [UNIT_HIT_TEXTURES + k for k in range(self.hit_textures)]
