@@ -10,6 +10,7 @@ Methods (hrtgl/methods/): 'hrt' (the hybrid rendering technique), 'ecvir'
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import replace
 
 import numpy as np
@@ -29,6 +30,26 @@ from .stages.dense import key_layout
 from .stages.geometry import SceneGeometry
 from .stages.interleave import PanelMap, PanelTarget
 from .stages.shade import check_panel_pass
+
+
+def _make_current(ctx) -> None:
+    """Make ``ctx`` the thread's current GL context, and leave it current (as creating one
+    does): the caller's own GL calls after a Renderer call (a window's swap, a stage's
+    readback) go to the context that call used."""
+    ctx.__enter__()
+
+
+def _in_own_context(method):
+    """Run a Renderer method with the renderer's context current. Two renderers in one process
+    (two scenes, or a probe against a baseline) each own a context, and GL calls go to whichever
+    is current: without this the one made last would draw every renderer's frames."""
+    @functools.wraps(method)
+    def wrapper(self, *args, **kwargs):
+        ctx = getattr(self, "ctx", None)
+        if ctx is not None:
+            _make_current(ctx)
+        return method(self, *args, **kwargs)
+    return wrapper
 
 
 class Renderer:
@@ -89,6 +110,7 @@ class Renderer:
         self.rig = None
         self.view_buffer = self.ref_buffer = None
         try:
+            _make_current(self.ctx)   # a ctx passed in may not be the current one
             self.geometry = SceneGeometry(self.ctx, scene, meshes)
             self.panel_map = PanelMap(self.ctx, display)
             self.set_rig(rig if rig is not None else resolve_rig(scene, display, **rig_overrides))
@@ -115,6 +137,7 @@ class Renderer:
             raise HrtglError(f"fill '{fill}': must be one of {', '.join(FILLS)}")
 
     @property
+    @_in_own_context
     def renderer_string(self) -> str:
         return renderer_string(self.ctx)
 
@@ -130,6 +153,7 @@ class Renderer:
         t["total"] = sum(v for k, v in t.items() if k != "readback")
         return t
 
+    @_in_own_context
     def set_rig(self, rig: Rig | None = None, **changes) -> Rig:
         """Switch to a new rig, or change some of its values (views, refs, zero_parallax,
         viewing_angle, spacing, view_size). Arrays are reallocated lazily, and only those
@@ -153,6 +177,7 @@ class Renderer:
         self._new_inputs()
         return new
 
+    @_in_own_context
     def set_camera(self, camera) -> None:
         """Move the centre camera (position, target, up, fov_y; near and far stay): the camera
         array is rebuilt, no array is reallocated. A bad camera raises HrtglError, keeps the old."""
@@ -214,6 +239,7 @@ class Renderer:
                 warp_refs=self.warp_refs, panel_pass=self.panel_pass, shown_only=self.shown_only, status=self.status)
         return self._inputs
 
+    @_in_own_context
     def method_impl(self, method: str | None = None):
         """The method ``method`` (default: the renderer's), made for the current inputs."""
         method = method or self.method
@@ -222,6 +248,7 @@ class Renderer:
             self._methods[method] = REGISTRY[method](self.frame_inputs())
         return self._methods[method]
 
+    @_in_own_context
     def panel_framebuffer(self):
         """The offscreen framebuffer of the panel's size that panel() renders into (for
         timing render_to without a readback)."""
@@ -243,6 +270,7 @@ class Renderer:
         self.method_impl(method).prepare(frame, panel_only)
         self._ready = (key, panel_only)
 
+    @_in_own_context
     def render_to(self, framebuffer, frame: int = 0, method: str | None = None) -> None:
         """Render the panel image into a moderngl framebuffer of the panel's size (no readback)."""
         method = method or self.method
@@ -250,6 +278,7 @@ class Renderer:
         self._prepare(frame, method, panel_only=True)
         self.method_impl(method).render_panel(framebuffer)
 
+    @_in_own_context
     def panel(self, frame: int = 0, method: str | None = None) -> np.ndarray:
         """The interleaved panel image: (display height, display width, 3) uint8, rows top-down."""
         target = self._panel_target()
@@ -257,6 +286,7 @@ class Renderer:
         with self.timer.stage("readback"):
             return target.read()
 
+    @_in_own_context
     def views(self, frame: int = 0, method: str | None = None) -> np.ndarray:
         """Every view, shaded: (N, H, W, 3) uint8, rows top-down. For HRT these are the
         dense views through the same deferred shading as the panel (evaluation path)."""
@@ -264,10 +294,12 @@ class Renderer:
         self._prepare(frame, method)
         return self.method_impl(method).views()
 
+    @_in_own_context
     def gbuffers(self) -> dict[str, np.ndarray]:
         """Decoded reference G-buffers of the last HRT frame (see GBuffers.read)."""
         return self.method_impl("hrt").read_gbuffers()
 
+    @_in_own_context
     def dense_stats(self, method: str = "hrt") -> dict[str, int]:
         """The dense stage's counts of the last frame of ``method`` (hrt, dibr): see HRT.dense_stats."""
         impl = self.method_impl(method)
@@ -280,6 +312,13 @@ class Renderer:
         """Release every GL object (stages in reverse order), then the context if owned. Idempotent."""
         if getattr(self, "ctx", None) is None:
             return
+        _make_current(self.ctx)
+        self._release_objects()
+        if self._own_ctx:
+            self.ctx.release()
+        self.ctx = None
+
+    def _release_objects(self) -> None:
         self._stages.release()
         self._new_inputs()
         if self._panel is not None:
@@ -297,9 +336,6 @@ class Renderer:
         self.programs.release()
         gl.unbind_program()   # the last one used would outlive its release while current
         self.timer.release()
-        if self._own_ctx:
-            self.ctx.release()
-        self.ctx = None
 
     def __enter__(self):
         return self

@@ -1,9 +1,11 @@
 """No leaks (50 renders with changing N and M end with the GL object count they started
-with), and a GL error inside a stage raises an error naming that stage."""
+with), two renderers in one process each draw in their own context, and a GL error inside
+a stage raises an error naming that stage."""
 from __future__ import annotations
 
 import itertools
 
+import numpy as np
 import pytest
 
 from helpers import SCENES
@@ -45,6 +47,24 @@ def test_fifty_renders_changing_n_and_m_do_not_leak(ctx, knot):
         with Renderer(knot, DISPLAY, ctx=ctx, views=n, view_size=SIZE) as r:
             r.panel(0)
     assert gl.live_object_count() == before
+
+
+def test_two_renderers_in_one_process_each_draw_their_own_scene(knot):
+    """Each Renderer owns a context; GL calls go to the current one. Before its calls made
+    their own context current, the renderer made last drew every renderer's frames."""
+    spheres = load_scene(SCENES / "spheres.toml")
+    rig = dict(views=4, refs=2, view_size=SIZE)
+    with Renderer(knot, DISPLAY, **rig) as r:
+        alone = {"knot": (r.panel(0), r.views(0))}
+    with Renderer(spheres, DISPLAY, **rig) as r:
+        alone["spheres"] = (r.panel(0), r.views(0))
+    assert not np.array_equal(alone["knot"][0], alone["spheres"][0])
+    with Renderer(knot, DISPLAY, **rig) as a, Renderer(spheres, DISPLAY, **rig) as b:
+        for _ in range(2):                  # alternating, the one made last first
+            for name, r in (("spheres", b), ("knot", a)):
+                panel, views = r.panel(0), r.views(0)
+                assert np.array_equal(panel, alone[name][0]), name
+                assert np.array_equal(views, alone[name][1]), name
 
 
 def test_gl_error_names_the_stage(ctx):
