@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Where HRT's shading pass spends its time on this machine: the two-pass path's shade
-stage (every dense pixel shaded once) with parts of glsl/common_deferred.glsl's
+stage (each sample the panel shows shaded once, in the blocks that hold a surface) with parts of glsl/common_deferred.glsl's
 shade_dense taken out, against ECVIR's views stage, in rounds in one process.
 
     .venv/bin/python tools/shade_breakdown.py [--scene scenes/knot.toml] [--rounds 3] [--out docs]
@@ -37,8 +37,8 @@ BODIES = {
     float z = zero_parallax + float(px.x & 7) * 0.01;
     vec3 p_world = view_point(eye, view, vec2(px) + 0.5, vec2(view_size), z);
     vec3 n = normalize(vec3(0.1, 0.2, 1.0) + vec3(float(px.y & 3) * 0.01));
-    MaterialRecord m = materials[0];
-    return blinn_phong(p_world, n, eye, m.diffuse.rgb, m.specular.rgb, m.specular.a);
+    vec4 kd = material_diffuse(0), ks = material_specular(0);
+    return blinn_phong(p_world, n, eye, kd.rgb, ks.rgb, ks.a);
 }
 """,
     "keys": """vec3 shade_dense(int view, ivec2 px) {
@@ -110,7 +110,8 @@ def main(argv=None) -> int:
     what = {"full": "shade_dense as shipped", "fetch": "its fetches, no Blinn-Phong",
             "shade": "Blinn-Phong, no fetch", "keys": "dense key, link and partner key only",
             "ecvir": "ECVIR's views stage (rasterise + forward shading)"}
-    lines = [f"HRT's shade stage (two-pass path: every dense pixel shaded once), {rig['views']} views of "
+    lines = [f"HRT's shade stage (two-pass path: each sample the panel shows shaded once, in the blocks that "
+             f"hold a surface; ns are per view pixel, shown or not), {rig['views']} views of "
              f"{rig['view_size'][0]}x{rig['view_size'][1]}, {data['scene']}, with parts of shade_dense taken out; "
              f"medians of {args.rounds} rounds in one process; {renderer}, commit {data['commit']}, 1-minute load "
              f"{min(loads):.1f}-{max(loads):.1f} (noisy where it is high).", "",
