@@ -56,7 +56,8 @@ class Renderer:
     """Renders one scene for one display. A context manager; ``close()`` releases everything.
 
     ``ctx``: an existing moderngl context (e.g. a window's); by default a headless
-    EGL context is created (and released by close()). ``rig_overrides``: views,
+    EGL context is created (and released by close()). Each call makes the renderer's
+    context current and leaves it so: renderers of several scenes may live in one process. ``rig_overrides``: views,
     refs, zero_parallax, viewing_angle, spacing, view_size (see resolve_rig).
     ``warp_refs``: which references may serve a dense view: 1 the nearer of the two
     that bracket it, 2 the bracketing pair, more (the default: all) also the farther
