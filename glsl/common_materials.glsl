@@ -7,8 +7,8 @@
 //           w: its slot among the traced hits' textures (-1 where untextured)
 // Texels, not a storage buffer: where the index differs from lane to lane, llvmpipe loads
 // from a storage buffer one lane at a time and fetches texels in one gather (the knot's
-// deferred shading, 24 views of 320x240, one process: 174 -> 88 ms; at the seed rig
-// 3,115 -> 1,888 ms).
+// deferred shading in one process, tools/glsl_ab.py: 70.3 -> 63.8 ms at 24 views of
+// 320x240; at the seed rig within the noise, 1,377 -> 1,016 and 914 -> 938 ms).
 layout(binding = UNIT_MATERIALS) uniform samplerBuffer material_texels;
 
 vec4 material_diffuse(int m) { return texelFetch(material_texels, 3 * m); }
