@@ -24,7 +24,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from hrtgl import Renderer, load_display, load_scene  # noqa: E402
-from hrtgl.commands.common import git_commit  # noqa: E402
+from hrtgl.commands.common import git_commit, positive_int, view_size  # noqa: E402
 
 
 def main() -> int:
@@ -32,19 +32,18 @@ def main() -> int:
     ap.add_argument("trees", nargs="+", help="GLSL source directories (two or more)")
     ap.add_argument("--scene", default=str(ROOT / "scenes" / "knot.toml"))
     ap.add_argument("--display", default="seed-8k")
-    ap.add_argument("--views", type=int, default=24)
-    ap.add_argument("--refs", type=int, default=4)
-    ap.add_argument("--view-size", default="320x240")
-    ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--views", type=positive_int, default=24)
+    ap.add_argument("--refs", type=positive_int, default=4)
+    ap.add_argument("--view-size", type=view_size, default="320x240")
+    ap.add_argument("--rounds", type=positive_int, default=5)
     ap.add_argument("--method", default="hrt")
     args = ap.parse_args()
     trees = [Path(t) for t in args.trees]
     bad = [str(t) for t in trees if not (t / "common_shading.glsl").is_file()]
-    if len(trees) < 2 or bad or args.rounds < 1:
-        print(f"glsl_ab: needs two or more GLSL directories and --rounds >= 1 (not GLSL trees: {bad or 'none'})",
-              file=sys.stderr)
+    if len(trees) < 2 or bad:
+        print(f"glsl_ab: needs two or more GLSL directories (not GLSL trees: {bad or 'none'})", file=sys.stderr)
         return 2
-    w, h = (int(v) for v in args.view_size.lower().split("x"))
+    w, h = args.view_size
     scene, display = load_scene(args.scene), load_display(args.display)
     loads = [os.getloadavg()[0]]
     renderers, hashes = [], {}
