@@ -53,14 +53,18 @@ float sample_z(uvec4 s, out bool drawn) {
 // key, EMPTY_KEY where none is (listed holes are passed over); ``next``: the neighbour
 // on that side, loaded already (the pixel itself at the row's end).
 uint front_within(ivec3 g, int step, uint key, uint next) {
-    if (in_front(next, key)) return next;
-    for (int d = 2; d <= SANDWICH_REACH; ++d) {
+    // every key within reach is loaded (a loop of constant bounds, unrolled, no break),
+    // those past the row's end count as none: llvmpipe ran the loop that stopped at the
+    // first one found slower than all the loads (knot at the seed rig, tools/glsl_ab.py,
+    // three runs of 4-7 rounds: this pass 833 -> 450, 766 -> 688, 723 -> 514 ms, panel identical)
+    uint found = EMPTY_KEY;
+    for (int d = SANDWICH_REACH; d >= 2; --d) {
         int x = g.x + step * d;
-        if (x < 0 || x >= VIEW_W) break;
-        uint k = imageLoad(dense_keys, ivec3(x, g.y, g.z)).r;
-        if (in_front(k, key)) return k;
+        bool inside = x >= 0 && x < VIEW_W;
+        uint k = imageLoad(dense_keys, ivec3(clamp(x, 0, VIEW_W - 1), g.y, g.z)).r;
+        found = inside && in_front(k, key) ? k : found;
     }
-    return EMPTY_KEY;
+    return in_front(next, key) ? next : found;
 }
 
 // The neighbour in the target row is another surface: a depth step between two dense
@@ -119,11 +123,9 @@ bool needs_trace(ivec3 g, uint key) {
         return true;
     }
     uint lf = front_within(g, -1, key, left);
-    if (lf != EMPTY_KEY) {
-        uint rf = front_within(g, 1, key, right);
-        if (rf != EMPTY_KEY && abs(int(key_depth(lf)) - int(key_depth(rf))) <= CRACK_SURFACE_BINS) {
-            return true;
-        }
+    uint rf = front_within(g, 1, key, right);
+    if (lf != EMPTY_KEY && rf != EMPTY_KEY && abs(int(key_depth(lf)) - int(key_depth(rf))) <= CRACK_SURFACE_BINS) {
+        return true;
     }
     // A and its neighbour B on the side of the centre are not one surface (refedges.comp;
     // none past the row's end)
