@@ -34,7 +34,6 @@ layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 #include "common_keys.glsl"
 
 layout(r32ui, binding = KEY_IMAGE) uniform coherent uimage2DArray dense_keys;
-layout(r32ui, binding = LINK_IMAGE) uniform coherent uimage2DArray dense_links;
 #include "common_trace_list.glsl"
 
 uniform usampler2DArray ref_attributes;
@@ -81,12 +80,12 @@ bool step_to(uint key, uint neighbour) {
 // Does pixel g need tracing? (one call of list_for_trace, below: each call is inlined,
 // and llvmpipe runs every copy in every lane)
 bool needs_trace(ivec3 g, uint key) {
-    uint link = imageLoad(dense_links, g).r;
     // a hole (holefill.comp leaves it EMPTY_KEY): no reference sample stands for it
     if (key == EMPTY_KEY) return true;
-    // unproven background in a row with nothing else (X_MASK) is what the row shows (and a
-    // sample with a link, which this hole fill writes none of, would be a filled hole)
-    if (link != 0u || key_x(key) == X_MASK) return false;
+    // unproven background in a row with nothing else (X_MASK) is what the row shows. (The
+    // links are not read: with --resolve trace the hole fill leaves a link in a hole alone;
+    // not loading it saved 478 -> 417 ms at the seed rig, knot, tools/glsl_ab.py, 5 rounds.)
+    if (key_x(key) == X_MASK) return false;
     int ref = key_ref(key);
     ivec3 a = ivec3(min(int(key_x(key)), ref_size.x - 1), g.y, ref);
     bool a_drawn;

@@ -359,3 +359,26 @@ def test_past_the_free_space_lists_capacity_every_pixel_is_tested(ctx, small_dis
         assert int(np.frombuffer(dense.free_octets.read(size=4), np.uint32)[0]) == marked
         np.testing.assert_array_equal(short, roomy)
         assert r.dense_stats() == roomy_stats
+
+
+def test_with_trace_the_hole_fill_leaves_links_in_holes_alone(ctx, small_display, monkeypatch):
+    """edges.comp reads no link: it may not, because with --resolve trace the hole fill
+    (holefill.comp) leaves a link (the other references' sample) only where it left the
+    key empty, a hole to trace; everywhere else it clears the link. Checked as edges.comp
+    would read them, on the deep scene (disocclusions, and samples the other references
+    fill in)."""
+    from hrtgl.stages.dense import EMPTY_KEY
+    from hrtgl.stages.resolve import TraceResolve
+    seen = {}
+    list_edges = TraceResolve.list_edges
+
+    def spy(self, gbuffers, dense, cams):
+        seen["keys"], seen["links"] = dense.read_keys().copy(), dense.read_links().copy()
+        return list_edges(self, gbuffers, dense, cams)
+
+    monkeypatch.setattr(TraceResolve, "list_edges", spy)
+    with Renderer(load_scene(SCENES / "deep.toml"), small_display, ctx=ctx, free_space=True, **RIG) as r:
+        r.views(0)
+    keys, links = seen["keys"], seen["links"]
+    assert (keys == EMPTY_KEY).any() and (links != 0).any()   # holes, some with another reference's sample
+    assert not ((links != 0) & (keys != EMPTY_KEY)).any()

@@ -146,7 +146,6 @@ class TraceResolve:
         set_uniform(prog, "ref_attributes", UNIT_REF_ATTRIBUTES)
         gbuffers.attributes.use(UNIT_REF_ATTRIBUTES)
         dense.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
-        dense.links.bind_to_image(LINK_IMAGE, read=True, write=True)
         dense.trace_list.bind(prog)
         barrier(self.ctx, "image", "storage")
         if shown is None:
