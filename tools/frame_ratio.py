@@ -22,27 +22,23 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from hrtgl import Renderer, load_display, load_scene  # noqa: E402
-from hrtgl.commands.common import git_commit  # noqa: E402
+from hrtgl.commands.common import git_commit, positive_int, view_size  # noqa: E402
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--scene", default=str(ROOT / "scenes" / "knot.toml"))
     ap.add_argument("--display", default="seed-8k")
-    ap.add_argument("--views", type=int, default=24)
-    ap.add_argument("--refs", type=int, default=4)
-    ap.add_argument("--view-size", default="320x240")
-    ap.add_argument("--frames", type=int, default=5)
+    ap.add_argument("--views", type=positive_int, default=24)
+    ap.add_argument("--refs", type=positive_int, default=4)
+    ap.add_argument("--view-size", type=view_size, default="320x240")
+    ap.add_argument("--frames", type=positive_int, default=5)
     ap.add_argument("--methods", default="hrt,ecvir")
     args = ap.parse_args()
-    try:
-        w, h = (int(v) for v in args.view_size.lower().split("x"))
-    except ValueError:
-        print(f"frame_ratio: --view-size '{args.view_size}': must be WxH, e.g. 320x240", file=sys.stderr)
-        return 2
+    w, h = args.view_size
     methods = [m for m in args.methods.split(",") if m]
-    if len(methods) != 2 or args.frames < 1:
-        print("frame_ratio: --methods must name two methods and --frames be at least 1", file=sys.stderr)
+    if len(methods) != 2:
+        print("frame_ratio: --methods must name two methods", file=sys.stderr)
         return 2
     times: dict[str, dict[str, list[float]]] = {m: {} for m in methods}
     loads = [os.getloadavg()[0]]
