@@ -25,13 +25,19 @@ from hrtgl import Renderer, load_display, load_scene  # noqa: E402
 from hrtgl.commands.common import git_commit, positive_int, view_size  # noqa: E402
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def add_rig_args(ap) -> None:
+    """The probe rig of the side-by-side tools (this one and tools/glsl_ab.py): scene,
+    display, views, references and view size, by default the knot at 24 views of 320x240."""
     ap.add_argument("--scene", default=str(ROOT / "scenes" / "knot.toml"))
     ap.add_argument("--display", default="seed-8k")
     ap.add_argument("--views", type=positive_int, default=24)
     ap.add_argument("--refs", type=positive_int, default=4)
     ap.add_argument("--view-size", type=view_size, default="320x240")
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    add_rig_args(ap)
     ap.add_argument("--frames", type=positive_int, default=5)
     ap.add_argument("--methods", default="hrt,ecvir")
     args = ap.parse_args()

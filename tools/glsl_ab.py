@@ -24,17 +24,14 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from hrtgl import Renderer, load_display, load_scene  # noqa: E402
-from hrtgl.commands.common import git_commit, positive_int, view_size  # noqa: E402
+from hrtgl.commands.common import git_commit, positive_int  # noqa: E402
+from tools.frame_ratio import add_rig_args  # noqa: E402  (the same rig options)
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("trees", nargs="+", help="GLSL source directories (two or more)")
-    ap.add_argument("--scene", default=str(ROOT / "scenes" / "knot.toml"))
-    ap.add_argument("--display", default="seed-8k")
-    ap.add_argument("--views", type=positive_int, default=24)
-    ap.add_argument("--refs", type=positive_int, default=4)
-    ap.add_argument("--view-size", type=view_size, default="320x240")
+    add_rig_args(ap)
     ap.add_argument("--rounds", type=positive_int, default=5)
     ap.add_argument("--method", default="hrt")
     args = ap.parse_args()
