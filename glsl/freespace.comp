@@ -84,12 +84,16 @@ void main() {
     if (g.x >= MASK_WORDS) return;
     uint row = uint(g.z * VIEW_H + g.y);
     ivec4 s = free_rows[row];   // proven: x in [s.x, s.y] and (x <= s.z or x >= s.w)
+    // the word's pixels that are not proven, in three disjoint runs: x < s.x, x > s.y, and
+    // s.z < x < s.w within [s.x, s.y] (loops over those alone: the proven are not loaded)
+    int x0 = g.x * 32, x1 = min(x0 + 32, VIEW_W);
+    ivec3 from = ivec3(x0, max(max(x0, s.y + 1), s.x), max(max(x0, s.z + 1), s.x));
+    ivec3 to = ivec3(min(x1, s.x), x1, min(min(x1, s.w), s.y + 1));
     uint bits = 0u;
-    for (int i = 0; i < 32; ++i) {
-        int x = g.x * 32 + i;
-        if (x >= VIEW_W) break;
-        bool proven = x >= s.x && x <= s.y && (x <= s.z || x >= s.w);
-        if (!proven && has_background(ivec3(x, g.y, g.z))) bits |= 1u << uint(i);
+    for (int k = 0; k < 3; ++k) {
+        for (int x = from[k]; x < to[k]; ++x) {
+            if (has_background(ivec3(x, g.y, g.z))) bits |= 1u << uint(x - x0);
+        }
     }
     if (bits == 0u) return;
     uint n = 0u;
