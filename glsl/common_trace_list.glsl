@@ -4,8 +4,12 @@
 // listed pixel's key and link.
 #include "common_trace.glsl"
 
-// dispatch: resolve.comp's workgroups x, y, z (it sizes them), and the pixels listed (may pass the capacity).
-layout(std430, binding = TRACE_LIST_BUFFER) buffer TraceList { uvec4 dispatch; uvec2 entries[]; };
+// dispatch: resolve.comp's workgroups x, y, z (it sizes them), and the pixels listed (may pass the capacity);
+// an entry is the pixel's index in the dense views, (v * VIEW_H + y) * VIEW_W + x: 4 bytes, so
+// that one storage block holds twice the pixels of a (view, x | y << 16) pair (llvmpipe's
+// 128 MiB block: 33.5 M, where the seed rig's TRACE_SHARE asks for 23.6 M; the dense views
+// themselves, 4 bytes a key, keep the index under 2^30)
+layout(std430, binding = TRACE_LIST_BUFFER) buffer TraceList { uvec4 dispatch; uint entries[]; };
 // For a panel frame, only the pixels the panel shows (stages/shown.py) are traced: a pixel
 // it never shows is passed over as if listed, so it stays a hole (shaded as background,
 // never displayed) and every other pixel's decisions are what they would be.
@@ -19,6 +23,6 @@ bool list_for_trace(int x, int y, int v) {
 #endif
     uint slot = atomicAdd(dispatch.w, 1u);
     if (slot >= uint(TRACE_CAPACITY)) return false;
-    entries[slot] = uvec2(uint(v), uint(x) | (uint(y) << 16));
+    entries[slot] = (uint(v) * uint(VIEW_H) + uint(y)) * uint(VIEW_W) + uint(x);
     return true;
 }

@@ -46,7 +46,8 @@ uniform usampler2DArray ref_attributes;   // the same array: the references' lay
 uniform int ref_view[N_REFS];              // camera index of each reference
 uniform float px_per_unit;                 // W / w_zpp
 // dispatch: x, y, z = workgroups of this pass (RESOLVE_SIZE), w = pixels listed (may pass the capacity)
-layout(std430, binding = TRACE_LIST_BUFFER) readonly buffer TraceList { uvec4 dispatch; uvec2 entries[]; };
+// entries: (v * H + y) * W + x (common_trace_list.glsl)
+layout(std430, binding = TRACE_LIST_BUFFER) readonly buffer TraceList { uvec4 dispatch; uint entries[]; };
 uniform ivec2 view_size;
 
 // The texture colour the nearest reference that sees the point at view depth z of pixel
@@ -72,9 +73,10 @@ vec3 texture_color_from_references(int n, ivec2 px, float z, vec3 fallback) {
 void main() {
     int i = int(list_invocation());
     if (i >= min(int(dispatch.w), TRACE_CAPACITY)) return;
-    uvec2 e = entries[i];
-    int view = int(e.x);
-    ivec2 px = ivec2(int(e.y & 0xFFFFu), int(e.y >> 16));
+    uint e = entries[i];
+    uint w = uint(view_size.x), h = uint(view_size.y);
+    int view = int(e / (w * h));
+    ivec2 px = ivec2(int(e % w), int((e / w) % h));
     vec3 eye = view_eye(view);
     // direction to the pixel centre's point at view depth 1: t is the view depth
     vec2 centre = vec2(px) + 0.5;

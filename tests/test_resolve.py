@@ -267,17 +267,19 @@ def test_past_the_trace_capacity_holes_take_a_neighbours_sample(ctx, small_displ
 
 def test_the_trace_list_holds_no_more_than_a_storage_block_allows(ctx, small_display, monkeypatch):
     """The trace list is one storage block: at the seed rig TRACE_SHARE asks for 15 layers
-    of 2048x768 (23.6 M pixels, 189 MB), past the 128 MiB a GL may cap a block at, so the
-    layers stop at 11 and the list at what the block holds. On the GPU, with a block held
+    of 2048x768 (23.6 M pixels, 94 MB of 4-byte entries), within the 128 MiB a GL may cap a
+    block at; a block of 64 MiB would stop the layers at 11 and the list at what it holds
+    (16.8 M). On the GPU, with a block held
     to 50,000 entries (deep, 16 views, 2 references: 135 K listed): exactly that many are
     traced, the rest counted untraced, and one attribute layer past the references."""
     import hrtgl.methods.hrt as hrt
-    from hrtgl.stages.resolve import LIST_HEADER, trace_layers, trace_list_capacity
+    from hrtgl.stages.resolve import ENTRY_BYTES, LIST_HEADER, trace_layers, trace_list_capacity
     limit = int(ctx.info["GL_MAX_SHADER_STORAGE_BLOCK_SIZE"])
-    assert LIST_HEADER + 8 * trace_list_capacity(ctx) <= limit
+    assert LIST_HEADER + ENTRY_BYTES * trace_list_capacity(ctx) <= limit
     seed = dict(views=100, view_size=(1024, 768), ref_size=(2048, 768), refs=4)
     assert trace_layers(**seed) == 15
-    assert trace_layers(**seed, max_entries=((1 << 27) - LIST_HEADER) // 8) == 11
+    assert trace_layers(**seed, max_entries=((1 << 27) - LIST_HEADER) // ENTRY_BYTES) == 15
+    assert trace_layers(**seed, max_entries=((1 << 26) - LIST_HEADER) // ENTRY_BYTES) == 11
     monkeypatch.setattr(hrt, "trace_list_capacity", lambda ctx: 50_000)
     with Renderer(load_scene(SCENES / "deep.toml"), small_display, ctx=ctx, **dict(RIG, views=16, refs=2)) as r:
         r.views(0)

@@ -32,6 +32,7 @@ from .common import (ATTRIBUTE_IMAGE, CRACK_SURFACE, EDGES_OVERS, KEY_IMAGE, LIN
                      run_over_list, set_camera, set_uniform, storage_block_entries)
 
 LIST_HEADER = 16   # uvec4: workgroups x, y, z of resolve.comp, pixels listed
+ENTRY_BYTES = 4    # an entry: the pixel's index in the dense views (glsl/common_trace_list.glsl)
 TRACE_SHARE = 0.30  # room for tracing this share of all dense pixels (deep at 100x512x384 lists 22 %) ...
 TRACE_SHARE_MIN = 0.15  # ... or, where that would pass the texture limit, as much as fits, down to this
 TRACE_FLOOR = 1 << 22  # ... or for this many (every pixel of a smaller rig: no overflow there)
@@ -43,8 +44,8 @@ SANDWICH_REACH = 4  # pixels either side edges.comp looks for one surface in fro
 
 def trace_list_capacity(ctx) -> int:
     """Entries the trace list holds at most: what the GL's storage-block size allows
-    (llvmpipe: 128 MiB, 16.8 M pixels; the seed rig's TRACE_SHARE would ask for 23.6 M)."""
-    return storage_block_entries(ctx, LIST_HEADER, 8)   # (uvec2 entries: resolve.comp)
+    (llvmpipe: 128 MiB, 33.5 M pixels; the seed rig's TRACE_SHARE asks for 23.6 M)."""
+    return storage_block_entries(ctx, LIST_HEADER, ENTRY_BYTES)
 
 
 def trace_layers(views: int, view_size, ref_size, refs: int, max_layers: int = MAX_VIEWS,
@@ -72,7 +73,7 @@ class TraceList:
 
     def __init__(self, ctx, capacity: int):
         self.capacity = int(capacity)
-        self.buffer = ctx.buffer(reserve=LIST_HEADER + 8 * self.capacity)
+        self.buffer = ctx.buffer(reserve=LIST_HEADER + ENTRY_BYTES * self.capacity)
         # the overflow pass's indirect dispatch (resolve.comp's size step writes it every
         # frame before DenseViews.fill_overflow reads it)
         self.overflow_dispatch = ctx.buffer(np.array([0, 1, 1, 0], np.uint32).tobytes())
