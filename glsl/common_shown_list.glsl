@@ -8,6 +8,7 @@
 // w: the blocks listed) and shades them alone, the colour array holding the background
 // elsewhere (SHADE_LIST_BLOCKS).
 #include "common_list_dispatch.glsl"
+#include "common_pixel_index.glsl"
 
 layout(std430, binding = SHOWN_LIST_BUFFER) buffer ShownList { uint shown_count; uint shown_entries[]; };
 // The passes that run over the list read its entries as texels of a buffer texture over the
@@ -19,16 +20,7 @@ layout(binding = UNIT_SHOWN_LIST) uniform usamplerBuffer shown_texels;   // (mod
 layout(std430, binding = SURFACE_BLOCKS_BUFFER) buffer SurfaceBlocks { uvec4 block_dispatch; uint surface_blocks[]; };
 layout(std430, binding = SURFACE_FLAGS_BUFFER) buffer SurfaceFlags { uint surface_flags[]; };
 
-uint shown_entry(ivec3 g, ivec2 size) {
-    return (uint(g.z) * uint(size.y) + uint(g.y)) * uint(size.x) + uint(g.x);
-}
-
 // Entry i of the list (as the passes that run over it read it).
 uint shown_entry_at(uint i) {
     return texelFetch(shown_texels, int(i) + 1).r;
-}
-
-ivec3 shown_pixel(uint e, ivec2 size) {
-    uint w = uint(size.x), h = uint(size.y);
-    return ivec3(int(e % w), int((e / w) % h), int(e / (w * h)));
 }

@@ -3,12 +3,12 @@
 // hole fill left them, whatever the order of invocations); resolve.comp writes each
 // listed pixel's key and link.
 #include "common_trace.glsl"
+#include "common_pixel_index.glsl"
 
 // dispatch: resolve.comp's workgroups x, y, z (it sizes them), and the pixels listed (may pass the capacity);
-// an entry is the pixel's index in the dense views, (v * VIEW_H + y) * VIEW_W + x: 4 bytes, so
-// that one storage block holds twice the pixels of a (view, x | y << 16) pair (llvmpipe's
-// 128 MiB block: 33.5 M, where the seed rig's TRACE_SHARE asks for 23.6 M; the dense views
-// themselves, 4 bytes a key, keep the index under 2^30)
+// an entry is the pixel's index in the dense views (common_pixel_index.glsl): 4 bytes, so that
+// one storage block holds twice the pixels of a (view, x | y << 16) pair (llvmpipe's 128 MiB
+// block: 33.5 M, where the seed rig's TRACE_SHARE asks for 23.6 M)
 layout(std430, binding = TRACE_LIST_BUFFER) buffer TraceList { uvec4 dispatch; uint entries[]; };
 // For a panel frame, only the pixels the panel shows (stages/shown.py) are traced: a pixel
 // it never shows is passed over as if listed, so it stays a hole (shaded as background,
@@ -23,6 +23,6 @@ bool list_for_trace(int x, int y, int v) {
 #endif
     uint slot = atomicAdd(dispatch.w, 1u);
     if (slot >= uint(TRACE_CAPACITY)) return false;
-    entries[slot] = (uint(v) * uint(VIEW_H) + uint(y)) * uint(VIEW_W) + uint(x);
+    entries[slot] = pixel_index(ivec3(x, y, v), ivec2(VIEW_W, VIEW_H));
     return true;
 }

@@ -135,7 +135,7 @@ bool needs_trace(ivec3 g, uint key) {
 void main() {
     uint i = list_invocation();
     if (i >= shown_count) return;
-    ivec3 g = shown_pixel(shown_entry_at(i), ivec2(VIEW_W, VIEW_H));
+    ivec3 g = index_pixel(shown_entry_at(i), ivec2(VIEW_W, VIEW_H));
     uint key = imageLoad(dense_keys, g).r;
     bool trace = needs_trace(g, key);
     if (trace) list_for_trace(g.x, g.y, g.z);

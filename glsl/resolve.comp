@@ -38,6 +38,7 @@ void main() {
 #include "common_bvh.glsl"
 #include "common_materials.glsl"
 #include "common_hit_surface.glsl"
+#include "common_pixel_index.glsl"
 
 layout(r32ui, binding = KEY_IMAGE) uniform coherent uimage2DArray dense_keys;
 layout(r32ui, binding = LINK_IMAGE) uniform coherent uimage2DArray dense_links;
@@ -46,7 +47,7 @@ uniform usampler2DArray ref_attributes;   // the same array: the references' lay
 uniform int ref_view[N_REFS];              // camera index of each reference
 uniform float px_per_unit;                 // W / w_zpp
 // dispatch: x, y, z = workgroups of this pass (RESOLVE_SIZE), w = pixels listed (may pass the capacity)
-// entries: (v * H + y) * W + x (common_trace_list.glsl)
+// entries: each pixel's index in the dense views (common_pixel_index.glsl)
 layout(std430, binding = TRACE_LIST_BUFFER) readonly buffer TraceList { uvec4 dispatch; uint entries[]; };
 uniform ivec2 view_size;
 
@@ -73,10 +74,9 @@ vec3 texture_color_from_references(int n, ivec2 px, float z, vec3 fallback) {
 void main() {
     int i = int(list_invocation());
     if (i >= min(int(dispatch.w), TRACE_CAPACITY)) return;
-    uint e = entries[i];
-    uint w = uint(view_size.x), h = uint(view_size.y);
-    int view = int(e / (w * h));
-    ivec2 px = ivec2(int(e % w), int((e / w) % h));
+    ivec3 g = index_pixel(entries[i], view_size);
+    int view = g.z;
+    ivec2 px = g.xy;
     vec3 eye = view_eye(view);
     // direction to the pixel centre's point at view depth 1: t is the view depth
     vec2 centre = vec2(px) + 0.5;

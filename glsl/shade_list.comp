@@ -39,7 +39,7 @@ void main() {
     uint i = list_invocation();
 #endif
     if (i >= shown_count) return;
-    ivec3 g = shown_pixel(shown_entry_at(i), ivec2(VIEW_W, VIEW_H));
+    ivec3 g = index_pixel(shown_entry_at(i), ivec2(VIEW_W, VIEW_H));
     imageStore(colors, g, vec4(shade_dense(g.z, g.xy), 1.0));
 }
 #endif

@@ -40,7 +40,7 @@ void main() {
     for (g.x = 0; g.x < view_size.x; ++g.x) marked += imageLoad(shown, g).r;
     uint slot = atomicAdd(shown_count, marked);
     for (g.x = 0; g.x < view_size.x; ++g.x) {
-        if (imageLoad(shown, g).r != 0u) shown_entries[slot++] = shown_entry(g, view_size);
+        if (imageLoad(shown, g).r != 0u) shown_entries[slot++] = pixel_index(g, view_size);
     }
 }
 #endif
