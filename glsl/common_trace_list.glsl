@@ -16,11 +16,23 @@ layout(std430, binding = TRACE_LIST_BUFFER) buffer TraceList { uvec4 dispatch; u
 uniform bool shown_only;
 layout(binding = UNIT_SHOWN) uniform usampler2DArray shown_samples;
 
+#include "common_trace_overflow.glsl"
+// Which run of the listing this is (common_trace_overflow.glsl): TRACE_LISTING_FIRST, the
+// one every frame has; TRACE_LISTING_COUNT, counting per row; TRACE_LISTING_AGAIN, listing
+// the rows RESOLVE_CUT chose.
+uniform int listing;
+
 // List pixel (x, y) of view v for tracing; false (nothing written) past the capacity.
 bool list_for_trace(int x, int y, int v) {
 #if EDGES_OVER != EDGES_SHOWN   // (edges.comp over the shown list: every pixel is shown)
     if (shown_only && texelFetch(shown_samples, ivec3(x, y, v), 0).r == 0u) return true;
 #endif
+    uint row = uint(v * VIEW_H + y);
+    if (listing == TRACE_LISTING_COUNT) {
+        atomicAdd(row_counts[row], 1u);
+        return true;
+    }
+    if (listing == TRACE_LISTING_AGAIN && row >= cut.y) return true;
     uint slot = atomicAdd(dispatch.w, 1u);
     if (slot >= uint(TRACE_CAPACITY)) return false;
     entries[slot] = pixel_index(ivec3(x, y, v), ivec2(VIEW_W, VIEW_H));

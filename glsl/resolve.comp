@@ -9,6 +9,8 @@
 // RESOLVE_STEP == RESOLVE_SIZE, one invocation, writes that dispatch's size from the
 // count (rows of at most MAX_GROUPS workgroups: GL's least limit of a dispatch's x size),
 // and that of the overflow pass after it (holefill.comp), RESOLVE_STEP == RESOLVE_RAYS traces.
+// Before them, past the capacity, RESOLVE_OVERFLOW and RESOLVE_CUT choose again which listed
+// pixels are traced (common_trace_overflow.glsl).
 // The sample goes into the attribute array's layers past the references, at the pixel's
 // list slot (which its link holds), so shading reads it like any other sample. A textured
 // surface takes its texture colour as the rasterizer would sample it (common_hit_surface.glsl);
@@ -18,16 +20,37 @@
 layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 
 #include "common_list_dispatch.glsl"
-#if RESOLVE_STEP == RESOLVE_SIZE
+#if RESOLVE_STEP != RESOLVE_RAYS
 // dispatch: x, y, z = workgroups of the trace, w = pixels listed (may pass the capacity)
 layout(std430, binding = TRACE_LIST_BUFFER) buffer TraceList { uvec4 dispatch; };
+#include "common_trace_overflow.glsl"
+#endif
+#if RESOLVE_STEP == RESOLVE_OVERFLOW
+// After edges.comp's first listing, one invocation: past the capacity, the two more runs of
+// the listing that choose again what is traced (common_trace_overflow.glsl); none elsewhere.
+void main() {
+    cut.x = dispatch.w;
+    relist_dispatch = dispatch.w > uint(TRACE_CAPACITY) ? relist_shape : uvec4(0u, 1u, 1u, 0u);
+}
+#elif RESOLVE_STEP == RESOLVE_CUT
+// After the counting run, one invocation: the first rows whose listed pixels all fit, and
+// the list emptied for the run that lists them again (nothing to do where the first
+// listing fitted: the runs have no workgroups).
+void main() {
+    if (cut.x <= uint(TRACE_CAPACITY)) return;
+    uint sum = 0u, rows = 0u;
+    while (rows < uint(TRACE_ROWS) && sum + row_counts[rows] <= uint(TRACE_CAPACITY)) sum += row_counts[rows++];
+    cut.y = rows;
+    dispatch.w = 0u;
+}
+#elif RESOLVE_STEP == RESOLVE_SIZE
 // the workgroups of holefill.comp's HOLEFILL_OVERFLOW pass (OVERFLOW_GROUPS of them, one
-// invocation per row), none where everything listed was traced
+// invocation per row), none where everything the first listing listed was traced
 layout(std430, binding = OVERFLOW_DISPATCH_BUFFER) writeonly buffer OverflowDispatch { uvec4 overflow_dispatch; };
 
 void main() {
     dispatch.xyz = in_rows((min(dispatch.w, uint(TRACE_CAPACITY)) + uint(RESOLVE_WG) - 1u) / uint(RESOLVE_WG));
-    overflow_dispatch = uvec4(in_rows(dispatch.w > uint(TRACE_CAPACITY) ? uint(OVERFLOW_GROUPS) : 0u), 0u);
+    overflow_dispatch = uvec4(in_rows(cut.x > uint(TRACE_CAPACITY) ? uint(OVERFLOW_GROUPS) : 0u), 0u);
 }
 #else
 

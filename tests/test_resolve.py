@@ -236,11 +236,12 @@ def test_list_dispatches_split_into_rows_give_the_same_frame(ctx, small_display,
 
 def test_past_the_trace_capacity_holes_take_a_neighbours_sample(ctx, small_display, monkeypatch):
     """A trace list one attribute layer long (98 K pixels), on the deep scene at 16 views
-    and 2 references, which lists 135 K of its 786 K pixels: the pixels past it are not
-    traced, and the holes among them take the sample of their nearer neighbour in the row
-    (holefill.comp HOLEFILL_OVERFLOW), so no dense pixel is left empty, and the views lie
-    between the row fill's and the full trace's (measured: 33.3, about 60, 73.1 dB; which
-    pixels the list keeps depends on the order of the listing's atomics). (With 3
+    and 2 references, which lists 123 K of its 786 K pixels: the listed pixels of the first
+    dense rows (v * H + y) that fit are traced, every one of them, so those rows are what
+    they are with no limit, whatever the order of the listing's atomics; past them the holes
+    take the sample of their nearer neighbour in the row (holefill.comp HOLEFILL_OVERFLOW),
+    so no dense pixel is left empty, and the views lie between the row fill's and the full
+    trace's (measured: 33.3, 66.1, 73.1 dB). Two renderers give the same views. (With 3
     references the free-space test proves enough background that it lists under 98 K.)
     The overflow pass is sized on the GPU (no count read back), here in rows of at most 5
     workgroups (MAX_GROUPS: its 48 take 10)."""
@@ -248,21 +249,51 @@ def test_past_the_trace_capacity_holes_take_a_neighbours_sample(ctx, small_displ
     import hrtgl.stages.common as common
     scene = load_scene(SCENES / "deep.toml")
     rig = dict(RIG, views=16, refs=2)
+    h = rig["view_size"][1]
     with Renderer(scene, small_display, ctx=ctx, **rig) as r:
         truth = r.views(0, method="ecvir")
-        full = psnr_per_view(r.views(0), truth).mean()
+        whole = r.views(0)
+        full = psnr_per_view(whole, truth).mean()
+        listed = r.dense_stats()["traced"]
         r.set_resolve("fill")
         fill = psnr_per_view(r.views(0), truth).mean()
     monkeypatch.setattr(hrt, "trace_layers", lambda *args, **kw: 1)
     monkeypatch.setattr(common, "MAX_GROUPS", 5)
-    with Renderer(scene, small_display, ctx=ctx, **rig) as r:
-        short = psnr_per_view(r.views(0), truth).mean()
-        stats = r.dense_stats()
-        dense = r.method_impl("hrt").dense()
-        keys, capacity = dense.read_keys(), dense.trace_list.capacity
-    assert stats["untraced"] > 0 and stats["traced"] == capacity
-    assert not (keys == 0xFFFFFFFF).any()
+    runs = []
+    for _ in range(2):
+        with Renderer(scene, small_display, ctx=ctx, **rig) as r:
+            runs.append(r.views(0))
+            stats = r.dense_stats()
+            dense = r.method_impl("hrt").dense()
+            keys, capacity = dense.read_keys(), dense.trace_list.capacity
+            rows, counts = dense.trace_list.read_overflow()
+    short = psnr_per_view(runs[0], truth).mean()
+    # the rows chosen: the longest run of first rows whose listed pixels fit
+    assert counts.sum() == listed == stats["traced"] + stats["untraced"]
+    assert stats["traced"] == counts[:rows].sum() <= capacity < counts[:rows + 1].sum()
+    assert stats["untraced"] > 0 and not (keys == 0xFFFFFFFF).any()
+    assert np.array_equal(runs[0], runs[1])
+    # those rows as with no limit (views' rows top-down: dense row v * H + y is image row H - 1 - y)
+    for row in range(rows):
+        v, y = divmod(row, h)
+        assert np.array_equal(runs[0][v, h - 1 - y], whole[v, h - 1 - y]), row
     assert fill + 5.0 < short < full - 5.0, (fill, short, full)
+
+
+def test_a_panel_frame_past_the_trace_capacity_is_reproducible(ctx, small_display, monkeypatch):
+    """A panel frame lists only the pixels the panel shows (edges.comp over the shown list:
+    deep at 16 views lists 46 K); held to 20,000 entries it traces the first rows' that fit,
+    and two renderers give the same panel."""
+    import hrtgl.methods.hrt as hrt
+    monkeypatch.setattr(hrt, "trace_list_capacity", lambda ctx: 20_000)
+    panels = []
+    for _ in range(2):
+        with Renderer(load_scene(SCENES / "deep.toml"), small_display, ctx=ctx, **dict(RIG, views=16, refs=2)) as r:
+            panels.append(r.panel(0))
+            stats = r.dense_stats()
+            rows, counts = r.method_impl("hrt").dense().trace_list.read_overflow()
+        assert stats["untraced"] > 0 and stats["traced"] == counts[:rows].sum() <= 20_000
+    assert np.array_equal(panels[0], panels[1])
 
 
 def test_the_trace_list_holds_no_more_than_a_storage_block_allows(ctx, small_display, monkeypatch):
@@ -270,8 +301,9 @@ def test_the_trace_list_holds_no_more_than_a_storage_block_allows(ctx, small_dis
     of 2048x768 (23.6 M pixels, 94 MB of 4-byte entries), within the 128 MiB a GL may cap a
     block at; a block of 64 MiB would stop the layers at 11 and the list at what it holds
     (16.8 M). On the GPU, with a block held
-    to 50,000 entries (deep, 16 views, 2 references: 135 K listed): exactly that many are
-    traced, the rest counted untraced, and one attribute layer past the references."""
+    to 50,000 entries (deep, 16 views, 2 references: 123 K listed): at most that many are
+    traced (the first rows' that fit), the rest counted untraced, and one attribute layer
+    past the references."""
     import hrtgl.methods.hrt as hrt
     from hrtgl.stages.resolve import ENTRY_BYTES, LIST_HEADER, trace_layers, trace_list_capacity
     limit = int(ctx.info["GL_MAX_SHADER_STORAGE_BLOCK_SIZE"])
@@ -287,7 +319,7 @@ def test_the_trace_list_holds_no_more_than_a_storage_block_allows(ctx, small_dis
         dense = r.method_impl("hrt").dense()
         assert dense.trace_list.capacity == 50_000
         assert r.method_impl("hrt").trace_layers() == 1
-    assert stats["traced"] == 50_000 and stats["untraced"] > 0
+    assert 50_000 - 256 < stats["traced"] <= 50_000 and stats["untraced"] > 0   # (a row holds 256 pixels)
 
 
 def test_the_shown_mask_is_the_panel_map_read_backwards(ctx, small_display, knot):

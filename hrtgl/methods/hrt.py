@@ -57,7 +57,7 @@ class HRT(Method):
         key = (rig.views, rig.refs, rig.view_size, f.layout, f.fill, f.warp_refs, free_space, capacity)
 
         def build():
-            trace_list = TraceList(f.ctx, capacity) if capacity else None
+            trace_list = TraceList(f.ctx, capacity, rig.views * rig.view_size[1]) if capacity else None
             return DenseViews(f.ctx, f.programs, f.cams, f.layout, f.fill, f.warp_refs, free_space=free_space,
                               trace_list=trace_list)
         return f.stages.get(self._dense_name(resolve, free_space), key, build)

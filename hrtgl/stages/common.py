@@ -34,6 +34,7 @@ SURFACE_FLAGS_BUFFER = 22    # ... as edges.comp flags them, a uint per block
 FREE_ROWS_BUFFER = 23   # freespace.comp: per dense row, the pixels proven free without a walk
 FREE_OCTETS_BUFFER = 24   # ... the runs of 8 pixels (octets) holding pixels its test must visit ...
 FREE_DISPATCH_BUFFER = 25   # ... and the workgroups over them, four octets each
+TRACE_OVERFLOW_BUFFER = 26   # past the trace list's capacity: the rows listed again (glsl/common_trace_overflow.glsl)
 # image units
 KEY_IMAGE = 0
 LINK_IMAGE = 1
@@ -61,7 +62,12 @@ REPROJECT_WG = (64, 1)
 MAX_GROUPS = 65535     # GL_MAX_COMPUTE_WORK_GROUP_COUNT, the least a GL 4.3 implementation allows
 SHOWN_PASSES = {"mark": 0, "list": 1}   # shown.comp's SHOWN_PASS values (stages/shown.py)
 HOLEFILL_PASSES = {"rows": 0, "overflow": 1}   # holefill.comp's HOLEFILL_PASS values
-RESOLVE_STEPS = {"size": 0, "rays": 1}   # resolve.comp's RESOLVE_STEP values: size the dispatch, trace
+# resolve.comp's RESOLVE_STEP values: size the dispatch, trace; past the capacity, size the
+# listing's two more runs, and choose the rows listed again
+RESOLVE_STEPS = {"size": 0, "rays": 1, "overflow": 2, "cut": 3}
+# edges.comp's runs of the listing (its uniform ``listing``): every frame's; past the
+# capacity, counting per row, then listing the rows chosen (glsl/common_trace_overflow.glsl)
+TRACE_LISTINGS = {"first": 0, "count": 1, "again": 2}
 EMPTYROWS_STEPS = {"mark": 0, "size": 1}   # emptyrows.comp's EMPTYROWS_STEP values: list the rows, size farwarp.comp's dispatch
 FREE_SPACE_STEPS = {"rows": 0, "mark": 1, "size": 2, "pixels": 3, "all": 4}   # freespace.comp's FREE_SPACE_STEP values
 EDGES_OVERS = {"all": 0, "shown": 1}     # edges.comp's EDGES_OVER values: every dense pixel, the shown list
@@ -118,6 +124,9 @@ def defines(**extra) -> dict:
         "HOLEFILL_ROWS": HOLEFILL_PASSES["rows"], "HOLEFILL_OVERFLOW": HOLEFILL_PASSES["overflow"],
         "HOLEFILL_PASS": HOLEFILL_PASSES["rows"], "HOLE_LINKS": 1,
         "RESOLVE_SIZE": RESOLVE_STEPS["size"], "RESOLVE_RAYS": RESOLVE_STEPS["rays"], "MAX_GROUPS": MAX_GROUPS,
+        "RESOLVE_OVERFLOW": RESOLVE_STEPS["overflow"], "RESOLVE_CUT": RESOLVE_STEPS["cut"], "TRACE_OVERFLOW_BUFFER": TRACE_OVERFLOW_BUFFER,
+        "TRACE_LISTING_FIRST": TRACE_LISTINGS["first"], "TRACE_LISTING_COUNT": TRACE_LISTINGS["count"],
+        "TRACE_LISTING_AGAIN": TRACE_LISTINGS["again"],
         "EDGES_ALL": EDGES_OVERS["all"], "EDGES_SHOWN": EDGES_OVERS["shown"], "EDGES_OVER": EDGES_OVERS["all"],
         "MATERIAL_MASK": f"{MATERIAL_MASK}u", "EDGE_LEFT_BIT": f"{EDGE_LEFT_BIT}u", "EDGE_RIGHT_BIT": f"{EDGE_RIGHT_BIT}u", "PHASE_EPS": float(PHASE_EPS), "FREE_INF": FREE_INF, "FREE_MARGIN": float(FREE_MARGIN),
         "FILL_LINEAR": FILL_MODES["linear"], "FILL_BACKGROUND": FILL_MODES["background"],
@@ -165,12 +174,18 @@ def run_over_list(prog, count: int, wg: int) -> None:
     run_groups(prog, math.ceil(count / wg))
 
 
+def groups_in_rows(groups: int) -> tuple[int, int, int]:
+    """The dispatch size of ``groups`` workgroups in rows of at most MAX_GROUPS, as
+    common_list_dispatch.glsl's in_rows writes it ((0, 1, 1) for none)."""
+    gx = min(groups, MAX_GROUPS)
+    return (gx, math.ceil(groups / gx) if groups else 1, 1)
+
+
 def run_groups(prog, groups: int) -> None:
     """Dispatch ``groups`` workgroups of ``prog`` in rows of at most MAX_GROUPS (none for 0),
     as common_list_dispatch.glsl's in_rows sizes an indirect dispatch."""
-    gx = min(groups, MAX_GROUPS)
     if groups:
-        prog.run(gx, math.ceil(groups / gx), 1)
+        prog.run(*groups_in_rows(groups))
 
 
 def set_matrix(prog, name: str, m: np.ndarray) -> None:

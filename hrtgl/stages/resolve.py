@@ -17,6 +17,9 @@ the size of a reference, and no more than the GL's storage-block size lets the l
 hold: trace_list_capacity); past it, holes take their nearer neighbour's sample in the
 row (DenseViews.fill_overflow, dispatched with the size resolve.comp writes: the frame
 reads no count back) and edges keep their warped sample, and stats() says how many.
+Which ones are traced then does not depend on the order of the listing's atomics: two
+more runs of the listing, dispatched only there, count the pixels it lists per dense row
+and list again those of the first rows that fit (glsl/common_trace_overflow.glsl).
 """
 from __future__ import annotations
 
@@ -28,10 +31,11 @@ from ..rig import MAX_TEXTURE_BYTES, MAX_VIEWS
 from .dense import holefill_groups, same_surface_bins
 from .gbuffer import BYTES_PER_TEXEL
 from .common import (ATTRIBUTE_IMAGE, CRACK_SURFACE, EDGES_OVERS, KEY_IMAGE, LINK_IMAGE, OVERFLOW_DISPATCH_BUFFER, RESOLVE_STEPS, RESOLVE_WG,
-                     SAME_SURFACE, TRACE_LIST_BUFFER, UNIT_REF_ATTRIBUTES, UNIT_SHOWN, barrier, defines,
-                     run_over_list, set_camera, set_uniform, storage_block_entries)
+                     SAME_SURFACE, TRACE_LIST_BUFFER, TRACE_LISTINGS, TRACE_OVERFLOW_BUFFER, UNIT_REF_ATTRIBUTES, UNIT_SHOWN,
+                     barrier, defines, groups_in_rows, set_camera, set_uniform, storage_block_entries)
 
 LIST_HEADER = 16   # uvec4: workgroups x, y, z of resolve.comp, pixels listed
+OVERFLOW_HEADER = 48   # glsl/common_trace_overflow.glsl: relist_shape, relist_dispatch, cut; then a count a row
 ENTRY_BYTES = 4    # an entry: the pixel's index in the dense views (glsl/common_trace_list.glsl)
 TRACE_SHARE = 0.30  # room for tracing this share of all dense pixels (deep at 100x512x384 lists 22 %) ...
 TRACE_SHARE_MIN = 0.15  # ... or, where that would pass the texture limit, as much as fits, down to this
@@ -71,35 +75,57 @@ def trace_layers(views: int, view_size, ref_size, refs: int, max_layers: int = M
 class TraceList:
     """The list of pixels to trace (owned by the dense stage, filled by its hole fill)."""
 
-    def __init__(self, ctx, capacity: int):
+    def __init__(self, ctx, capacity: int, rows: int):
+        """``rows``: the dense rows, N x H (the listing's counts past the capacity)."""
         self.capacity = int(capacity)
+        self.rows = int(rows)
         self.buffer = ctx.buffer(reserve=LIST_HEADER + ENTRY_BYTES * self.capacity)
+        # past the capacity: the listing's two more runs, its counts and choice (reset every frame)
+        self.overflow = ctx.buffer(reserve=OVERFLOW_HEADER + 4 * self.rows)
         # the overflow pass's indirect dispatch (resolve.comp's size step writes it every
         # frame before DenseViews.fill_overflow reads it)
         self.overflow_dispatch = ctx.buffer(np.array([0, 1, 1, 0], np.uint32).tobytes())
         self.shown = None   # a ShownSamples: list only the pixels the panel shows (None: all)
 
     def defines(self) -> dict:
-        return {"TRACE_CAPACITY": self.capacity, "RESOLVE_WG": RESOLVE_WG}
+        return {"TRACE_CAPACITY": self.capacity, "RESOLVE_WG": RESOLVE_WG, "TRACE_ROWS": self.rows}
 
     def reset(self) -> None:
         self.buffer.write(np.array([0, 1, 1, 0], np.uint32).tobytes(), offset=0)
+        self.overflow.clear()
+
+    def set_listing_shape(self, shape) -> None:
+        """The dispatch of edges.comp's listing this frame (its runs past the capacity use it)."""
+        self.overflow.write(np.array([*shape, 0], np.uint32).tobytes(), offset=0)
 
     def bind(self, prog) -> None:
         """For ``prog`` (one that lists pixels: edges.comp; resolve.comp reads the list)."""
         self.buffer.bind_to_storage_buffer(TRACE_LIST_BUFFER)
+        self.overflow.bind_to_storage_buffer(TRACE_OVERFLOW_BUFFER)
         set_uniform(prog, "shown_only", self.shown is not None)
         if self.shown is not None:
             self.shown.use(UNIT_SHOWN)
 
     def listed(self) -> int:
-        return int(np.frombuffer(self.buffer.read(size=LIST_HEADER), np.uint32)[3])
+        """Pixels the frame's listing listed (some past the capacity, maybe)."""
+        return int(np.frombuffer(self.overflow.read(size=OVERFLOW_HEADER), np.uint32)[8])
+
+    def traced(self) -> int:
+        """Pixels the frame traced: what the list holds (past the capacity, what was listed again)."""
+        return min(int(np.frombuffer(self.buffer.read(size=LIST_HEADER), np.uint32)[3]), self.capacity)
+
+    def read_overflow(self) -> tuple[int, np.ndarray]:
+        """Past the capacity, the rows listed again (0 .. rows - 1, rows v * H + y) and the
+        pixels the counting run listed per row; 0 and zeros where nothing overflowed."""
+        data = np.frombuffer(self.overflow.read(), np.uint32)
+        return int(data[9]), data[OVERFLOW_HEADER // 4:].copy()
 
     def release(self) -> None:
         if self.buffer is not None:
             self.buffer.release()
             self.overflow_dispatch.release()
-            self.buffer = self.overflow_dispatch = None
+            self.overflow.release()
+            self.buffer = self.overflow_dispatch = self.overflow = None
 
 
 class TraceResolve:
@@ -117,6 +143,9 @@ class TraceResolve:
                      OVERFLOW_GROUPS=holefill_groups(cams.rig.views, cams.rig.view_size))
         self.prog = programs.compute("resolve.comp", defines(**dict(trace, RESOLVE_STEP=RESOLVE_STEPS["rays"])))
         self.size_prog = programs.compute("resolve.comp", defines(**dict(trace, WG_X=1, RESOLVE_STEP=RESOLVE_STEPS["size"])))
+        # past the capacity: the listing's two more runs sized, then the rows listed again chosen
+        self.overflow_prog = programs.compute("resolve.comp", defines(**dict(trace, WG_X=1, RESOLVE_STEP=RESOLVE_STEPS["overflow"])))
+        self.cut_prog = programs.compute("resolve.comp", defines(**dict(trace, WG_X=1, RESOLVE_STEP=RESOLVE_STEPS["cut"])))
         near, far = cams.camera.near, cams.camera.far
         edges = dict(N_REFS=refs, WG_X=EDGES_WG, VIEW_W=w, VIEW_H=h, SAME_CENTRE=SAME_CENTRE,
                      SANDWICH_REACH=SANDWICH_REACH, SAME_SURFACE_BINS=same_surface_bins(layout, near, far, SAME_SURFACE),
@@ -147,14 +176,30 @@ class TraceResolve:
         set_uniform(prog, "ref_attributes", UNIT_REF_ATTRIBUTES)
         gbuffers.attributes.use(UNIT_REF_ATTRIBUTES)
         dense.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
-        dense.trace_list.bind(prog)
-        barrier(self.ctx, "image", "storage")
+        trace_list = dense.trace_list
+        trace_list.bind(prog)
         if shown is None:
-            prog.run(math.ceil(w / EDGES_WG), h, cams.rig.views)
-            return
-        shown.reset_blocks()
-        shown.bind_list()
-        run_over_list(prog, shown.count, EDGES_WG)
+            shape = (math.ceil(w / EDGES_WG), h, cams.rig.views)
+        else:
+            shown.reset_blocks()
+            shown.bind_list()
+            shape = groups_in_rows(math.ceil(shown.count / EDGES_WG))
+        trace_list.set_listing_shape(shape)
+        barrier(self.ctx, "image", "storage")
+        set_uniform(prog, "listing", TRACE_LISTINGS["first"])
+        if shape[0]:
+            prog.run(*shape)
+        # past the capacity, the two more runs of the listing (no workgroups elsewhere)
+        barrier(self.ctx, "storage")
+        self.overflow_prog.run(1, 1, 1)
+        barrier(self.ctx, "command", "storage")
+        set_uniform(prog, "listing", TRACE_LISTINGS["count"])
+        prog.run_indirect(trace_list.overflow, offset=16)
+        barrier(self.ctx, "storage")
+        self.cut_prog.run(1, 1, 1)
+        barrier(self.ctx, "storage")
+        set_uniform(prog, "listing", TRACE_LISTINGS["again"])
+        prog.run_indirect(trace_list.overflow, offset=16)
 
     def run(self, gbuffers, dense, cams, frame: int) -> None:
         self.bvh.set_frame(frame)
@@ -177,14 +222,15 @@ class TraceResolve:
 
     @staticmethod
     def stats(dense) -> dict[str, int]:
-        listed = dense.trace_list.listed()
-        traced = min(listed, dense.trace_list.capacity)
-        return {"traced": traced, "untraced": listed - traced}
+        traced = dense.trace_list.traced()
+        return {"traced": traced, "untraced": dense.trace_list.listed() - traced}
 
     def release(self) -> None:
         if self.prog is not None:
             self.programs.put(self.prog)
             self.programs.put(self.size_prog)
+            self.programs.put(self.overflow_prog)
+            self.programs.put(self.cut_prog)
             self.programs.put(self.edges)
             self.programs.put(self.edges_shown)
             self.programs.put(self.refedges)
