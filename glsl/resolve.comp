@@ -72,7 +72,8 @@ uniform float px_per_unit;                 // W / w_zpp
 // dispatch: x, y, z = workgroups of this pass (RESOLVE_SIZE), w = pixels listed (may pass the capacity)
 // entries: each pixel's index in the dense views (common_pixel_index.glsl)
 layout(std430, binding = TRACE_LIST_BUFFER) readonly buffer TraceList { uvec4 dispatch; uint entries[]; };
-uniform ivec2 view_size;
+// the view size as defines: index_pixel divides by it (by a uniform, llvmpipe divides one lane at a time)
+const ivec2 view_size = ivec2(VIEW_W, VIEW_H);
 
 // The texture colour the nearest reference that sees the point at view depth z of pixel
 // px (view n) holds for it; ``fallback`` where none does.

@@ -139,7 +139,7 @@ class TraceResolve:
         self.bvh = bvh
         refs = cams.rig.refs
         w, h = cams.rig.view_size
-        trace = dict(N_REFS=refs, WG_X=RESOLVE_WG, **bvh.defines(), **layout.defines(), **trace_list.defines(),
+        trace = dict(N_REFS=refs, WG_X=RESOLVE_WG, VIEW_W=w, VIEW_H=h, **bvh.defines(), **layout.defines(), **trace_list.defines(),
                      OVERFLOW_GROUPS=holefill_groups(cams.rig.views, cams.rig.view_size))
         self.prog = programs.compute("resolve.comp", defines(**dict(trace, RESOLVE_STEP=RESOLVE_STEPS["rays"])))
         self.size_prog = programs.compute("resolve.comp", defines(**dict(trace, WG_X=1, RESOLVE_STEP=RESOLVE_STEPS["size"])))
@@ -205,7 +205,6 @@ class TraceResolve:
         self.bvh.set_frame(frame)
         self.bvh.bind(self.prog)
         set_camera(self.prog, cams)
-        set_uniform(self.prog, "view_size", tuple(int(v) for v in cams.rig.view_size))
         set_uniform(self.prog, "px_per_unit", float(cams.rig.view_size[0] / cams.zpp_width))
         set_uniform(self.prog, "ref_attributes", UNIT_REF_ATTRIBUTES)
         gbuffers.attributes.use(UNIT_REF_ATTRIBUTES)
