@@ -30,8 +30,19 @@ layout(std430, binding = BVH_TRIANGLE_BUFFER) readonly buffer Triangles { vec4 t
 layout(std430, binding = BVH_NORMAL_BUFFER) readonly buffer Normals { vec4 normals[]; };        // n0 (w: object), n1, n2
 uvec4 node_lo(int i) { return texelFetch(bvh_nodes, 2 * i); }
 uvec4 node_hi(int i) { return texelFetch(bvh_nodes, 2 * i + 1); }
+#if BVH_SPLIT_SLOT
+// Past what one storage block holds (BVH_SPLIT_SLOT triangles: stages/trace.py), the rest
+// lie in a second block: both are read (clamped) and one kept, as a branch would run both
+// in every lane on llvmpipe anyway (only such scenes pay for it).
+layout(std430, binding = BVH_TRIANGLE_HI_BUFFER) readonly buffer TrianglesHi { vec4 triangles_hi[]; };
+layout(std430, binding = BVH_NORMAL_HI_BUFFER) readonly buffer NormalsHi { vec4 normals_hi[]; };
+const int SPLIT_VEC4 = 3 * BVH_SPLIT_SLOT;
+vec4 triangle(int i) { return i < SPLIT_VEC4 ? triangles[min(i, SPLIT_VEC4 - 1)] : triangles_hi[max(i - SPLIT_VEC4, 0)]; }
+vec4 normal_at(int i) { return i < SPLIT_VEC4 ? normals[min(i, SPLIT_VEC4 - 1)] : normals_hi[max(i - SPLIT_VEC4, 0)]; }
+#else
 vec4 triangle(int i) { return triangles[i]; }
 vec4 normal_at(int i) { return normals[i]; }
+#endif
 layout(std430, binding = BRT_GROUP_BUFFER) readonly buffer Groups { Group groups[]; };
 
 const float MISS = 3.0e38;   // box_entry of a box the ray misses

@@ -337,3 +337,26 @@ def test_status_note_before_a_large_scenes_bvh(ctx, small_display, knot):
         r.panel(0)
         assert "bvh" in r.timings
     assert len(notes) == 1
+
+
+def test_triangles_past_one_storage_block_take_a_second(ctx, small_display, monkeypatch):
+    """Where one storage block cannot hold the scene's triangles (llvmpipe caps a block at
+    128 MiB: about 2.8 M), the BVH puts the rest in a second one: held here to 600
+    triangles a block, the knot's 1,026 split, and BRT's views and HRT's traced views are
+    the same as unsplit; past two blocks (400 a block) the scene is refused in one line."""
+    import hrtgl.stages.trace as trace
+    from hrtgl.errors import HrtglError
+    scene = load_scene(SCENES / "knot.toml")
+    kw = dict(ctx=ctx, views=8, refs=2, view_size=(96, 72))
+    with Renderer(scene, small_display, **kw) as r:
+        whole = r.views(0, method="brt"), r.views(0, method="hrt")
+        assert r.dense_stats()["traced"] > 0
+    monkeypatch.setattr(trace, "storage_block_bytes", lambda ctx: 400 * trace.TRIANGLE_BYTES)
+    with pytest.raises(HrtglError, match=r"knot.*1,?\d+ triangles, over the 800 that two of this GL's"):
+        with Renderer(scene, small_display, **kw) as r:
+            r.views(0, method="brt")
+    monkeypatch.setattr(trace, "storage_block_bytes", lambda ctx: 600 * trace.TRIANGLE_BYTES)
+    with Renderer(scene, small_display, **kw) as r:
+        split = r.views(0, method="brt"), r.views(0, method="hrt")
+        assert r.method_impl("brt").scene_bvh().split_slot == 600
+    assert np.array_equal(split[0], whole[0]) and np.array_equal(split[1], whole[1])

@@ -23,6 +23,9 @@ BVH_NORMAL_BUFFER = 10
 BRT_GROUP_BUFFER = 12
 BRT_RAY_BUFFER = 13
 BRT_HIT_BUFFER = 14
+BVH_TRIANGLE_HI_BUFFER = 27   # the triangles and normals past the first storage block (glsl/common_bvh.glsl)
+BVH_NORMAL_HI_BUFFER = 28
+TRIANGLE_BYTES = 48           # a triangle's record (v0, e1, e2) and its normals' (n0, n1, n2): three vec4 each
 BRT_IMAGE = 2                 # image unit of the panel / view image
 MODES = {"panel": 0, "views": 1, "rays": 2}
 TRACE_WG = (8, 8)             # a tile of pixels: neighbouring rays walk the same nodes
@@ -45,6 +48,11 @@ def motion_groups(scene) -> list[list[int]]:
     moving = [i for i, o in enumerate(scene.objects) if o.animated and scene.turntable is not None]
     fixed = [i for i in range(len(scene.objects)) if i not in moving]
     return [g for g in (moving, fixed) if g]
+
+
+def storage_block_bytes(ctx) -> int:
+    """The most bytes one storage block may hold on this GL (llvmpipe: 128 MiB)."""
+    return int(ctx.info.get("GL_MAX_SHADER_STORAGE_BLOCK_SIZE", 1 << 27))
 
 
 class SceneBVH:
@@ -112,35 +120,46 @@ class SceneBVH:
         self.slot_object = np.concatenate(self.slot_object)
         self.slot_triangle = np.concatenate(self.slot_triangle)
         self.node_count, self.triangle_count = nodes, slots
-        limit = int(ctx.info.get("GL_MAX_SHADER_STORAGE_BLOCK_SIZE", 1 << 27))
-        arrays = {"nodes": np.concatenate(node_parts), "triangles": np.concatenate(tri_parts),
-                  "normals": np.concatenate(normal_parts)}
-        for name, arr in arrays.items():
-            if arr.nbytes > limit:
-                raise HrtglError(f"scene '{scene.name}': BRT's BVH {name} need {arr.nbytes / 2**20:.0f} MiB, over "
-                                 f"this GL's {limit / 2**20:.0f} MiB storage-block limit ({slots} triangles; "
-                                 f"at most about {limit // 48} triangles)")
+        limit = storage_block_bytes(ctx)
+        # the triangles and normals take two storage blocks where one cannot hold them (the
+        # GL may cap a block at 128 MiB, llvmpipe does: about 2.8 M triangles); the nodes
+        # are texels of a buffer texture, which has its own limit
+        per_block = limit // TRIANGLE_BYTES
+        if slots > 2 * per_block:
+            raise HrtglError(f"scene '{scene.name}': BRT's BVH has {slots} triangles, over the {2 * per_block} "
+                             f"that two of this GL's {limit / 2**20:.0f} MiB storage blocks hold")
+        self.split_slot = per_block if slots > per_block else 0   # slots in the first block (0: one block)
         texels = buffer_texture_texels(ctx)
         if 2 * nodes > texels:
             raise HrtglError(f"scene '{scene.name}': BRT's BVH has {nodes} nodes, over this GL's buffer-texture "
                              f"limit of {texels // 2} ({slots} triangles)")
-        self.nodes = ctx.buffer(arrays["nodes"].tobytes())
+        nodes_array = np.concatenate(node_parts)
+        self.nodes = ctx.buffer(nodes_array.tobytes())
         self.node_texture = BufferTexture(self.nodes, GL_RGBA32UI)   # two texels a node (glsl/common_bvh.glsl)
-        self.triangles = ctx.buffer(arrays["triangles"].tobytes())
-        self.normals = ctx.buffer(arrays["normals"].tobytes())
+        triangles, normals = np.concatenate(tri_parts), np.concatenate(normal_parts)
+        cut = self.split_slot or slots
+        self.triangles = ctx.buffer(triangles[:cut].tobytes())
+        self.normals = ctx.buffer(normals[:cut].tobytes())
+        self.triangles_hi = ctx.buffer(triangles[cut:].tobytes()) if self.split_slot else None
+        self.normals_hi = ctx.buffer(normals[cut:].tobytes()) if self.split_slot else None
         slot_materials = geometry.triangle_materials(self.slot_object, self.slot_triangle)
         self.slot_materials = ctx.buffer(slot_materials.astype(np.int32).tobytes())
         units = int(ctx.info.get("GL_MAX_COMPUTE_TEXTURE_IMAGE_UNITS", 16)) - UNIT_HIT_TEXTURES
         self.textures = len(geometry.texture_keys)
         self.hit_textures = max(0, min(self.textures, HIT_TEXTURE_LIMIT, units))
-        self.slot_uvs = (ctx.buffer(geometry.triangle_uvs(self.slot_object, self.slot_triangle).tobytes())
-                         if self.hit_textures else None)
+        slot_uvs = geometry.triangle_uvs(self.slot_object, self.slot_triangle) if self.hit_textures else None
+        if slot_uvs is not None and slot_uvs.nbytes > limit:
+            raise HrtglError(f"scene '{scene.name}': the texture coordinates of its {slots} traced triangles need "
+                             f"{slot_uvs.nbytes / 2**20:.0f} MiB, over this GL's {limit / 2**20:.0f} MiB storage-block limit")
+        self.slot_uvs = ctx.buffer(slot_uvs.tobytes()) if slot_uvs is not None else None
         self.group_buffer = ctx.buffer(reserve=len(self.groups) * GROUP_FLOATS * 4)
         self.frame = None
 
     def defines(self) -> dict:
         return {"UNIT_BVH_NODES": UNIT_BVH_NODES, "BVH_TRIANGLE_BUFFER": BVH_TRIANGLE_BUFFER,
                 "BVH_NORMAL_BUFFER": BVH_NORMAL_BUFFER, "HIT_TEXTURES": self.hit_textures,
+                "BVH_SPLIT_SLOT": self.split_slot, "BVH_TRIANGLE_HI_BUFFER": BVH_TRIANGLE_HI_BUFFER,
+                "BVH_NORMAL_HI_BUFFER": BVH_NORMAL_HI_BUFFER,
                 "TEXTURES_PAST_BOUND": int(self.textures > self.hit_textures),
                 "BRT_GROUP_BUFFER": BRT_GROUP_BUFFER, "BRT_RAY_BUFFER": BRT_RAY_BUFFER,
                 "BRT_HIT_BUFFER": BRT_HIT_BUFFER, "BRT_IMAGE": BRT_IMAGE,
@@ -185,6 +204,9 @@ class SceneBVH:
         self.node_texture.use(UNIT_BVH_NODES)
         self.triangles.bind_to_storage_buffer(BVH_TRIANGLE_BUFFER)
         self.normals.bind_to_storage_buffer(BVH_NORMAL_BUFFER)
+        if self.split_slot:
+            self.triangles_hi.bind_to_storage_buffer(BVH_TRIANGLE_HI_BUFFER)
+            self.normals_hi.bind_to_storage_buffer(BVH_NORMAL_HI_BUFFER)
         self.group_buffer.bind_to_storage_buffer(BRT_GROUP_BUFFER)
         self.slot_materials.bind_to_storage_buffer(SLOT_MATERIAL_BUFFER)
         self.geometry.bind_materials()
@@ -196,7 +218,8 @@ class SceneBVH:
             set_uniform(prog, "hit_textures", units if len(units) > 1 else units[0])
 
     def release(self):
-        for name in ("node_texture", "nodes", "triangles", "normals", "group_buffer", "slot_materials", "slot_uvs"):
+        for name in ("node_texture", "nodes", "triangles", "normals", "triangles_hi", "normals_hi", "group_buffer",
+                     "slot_materials", "slot_uvs"):
             buf = getattr(self, name, None)
             if buf is not None:
                 buf.release()
