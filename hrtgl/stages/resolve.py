@@ -35,7 +35,11 @@ from .common import (ATTRIBUTE_IMAGE, CRACK_SURFACE, EDGES_OVERS, KEY_IMAGE, LIN
                      barrier, defines, groups_in_rows, set_camera, set_uniform, storage_block_entries)
 
 LIST_HEADER = 16   # uvec4: workgroups x, y, z of resolve.comp, pixels listed
-OVERFLOW_HEADER = 48   # glsl/common_trace_overflow.glsl: relist_shape, relist_dispatch, cut; then a count a row
+# glsl/common_trace_overflow.glsl's TraceOverflow: three uvec4 (relist_shape, relist_dispatch,
+# cut), then a count a row; the byte offset of relist_dispatch and the uint indices of cut.x, cut.y
+OVERFLOW_HEADER = 48
+RELIST_DISPATCH_OFFSET = 16
+CUT_LISTED, CUT_ROWS = 8, 9
 ENTRY_BYTES = 4    # an entry: the pixel's index in the dense views (glsl/common_trace_list.glsl)
 TRACE_SHARE = 0.30  # room for tracing this share of all dense pixels (deep at 100x512x384 lists 22 %) ...
 TRACE_SHARE_MIN = 0.15  # ... or, where that would pass the texture limit, as much as fits, down to this
@@ -98,6 +102,11 @@ class TraceList:
         """The dispatch of edges.comp's listing this frame (its runs past the capacity use it)."""
         self.overflow.write(np.array([*shape, 0], np.uint32).tobytes(), offset=0)
 
+    def run_relist(self, prog) -> None:
+        """One of the listing's two more runs: relist_dispatch's workgroups (none unless the
+        first listing passed the capacity)."""
+        prog.run_indirect(self.overflow, offset=RELIST_DISPATCH_OFFSET)
+
     def bind(self, prog) -> None:
         """For ``prog`` (one that lists pixels: edges.comp; resolve.comp reads the list)."""
         self.buffer.bind_to_storage_buffer(TRACE_LIST_BUFFER)
@@ -108,7 +117,7 @@ class TraceList:
 
     def listed(self) -> int:
         """Pixels the frame's listing listed (some past the capacity, maybe)."""
-        return int(np.frombuffer(self.overflow.read(size=OVERFLOW_HEADER), np.uint32)[8])
+        return int(np.frombuffer(self.overflow.read(size=OVERFLOW_HEADER), np.uint32)[CUT_LISTED])
 
     def traced(self) -> int:
         """Pixels the frame traced: what the list holds (past the capacity, what was listed again)."""
@@ -118,7 +127,7 @@ class TraceList:
         """Past the capacity, the rows listed again (0 .. rows - 1, rows v * H + y) and the
         pixels the counting run listed per row; 0 and zeros where nothing overflowed."""
         data = np.frombuffer(self.overflow.read(), np.uint32)
-        return int(data[9]), data[OVERFLOW_HEADER // 4:].copy()
+        return int(data[CUT_ROWS]), data[OVERFLOW_HEADER // 4:].copy()
 
     def release(self) -> None:
         if self.buffer is not None:
@@ -194,12 +203,12 @@ class TraceResolve:
         self.overflow_prog.run(1, 1, 1)
         barrier(self.ctx, "command", "storage")
         set_uniform(prog, "listing", TRACE_LISTINGS["count"])
-        prog.run_indirect(trace_list.overflow, offset=16)
+        trace_list.run_relist(prog)
         barrier(self.ctx, "storage")
         self.cut_prog.run(1, 1, 1)
         barrier(self.ctx, "storage")
         set_uniform(prog, "listing", TRACE_LISTINGS["again"])
-        prog.run_indirect(trace_list.overflow, offset=16)
+        trace_list.run_relist(prog)
 
     def run(self, gbuffers, dense, cams, frame: int) -> None:
         self.bvh.set_frame(frame)
