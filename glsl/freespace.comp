@@ -10,11 +10,13 @@
 // every pixel cost the knot 1.2 s at the seed rig, though 27 M of the 32 M rays it
 // walked, of 79 M pixels, ended at its first tests, which read nothing of the pixel):
 // FREE_SPACE_STEP == FREE_SPACE_ROWS: one invocation per dense row finds the pixels the
-//   nearer reference proves free without a walk (free_row_spans);
+//   nearer reference proves free without a walk (free_row_spans), and merges the cover
+//   rectangles that reach the row (outside them no ray meets a box over the scene's
+//   triangles: stages/geometry.py cover_rects) into four spans;
 // FREE_SPACE_STEP == FREE_SPACE_MARK: one invocation per 32 pixels of a row (one mask
-//   word, as emptyrows.comp) marks those with a background sample outside those spans
-//   and lists each run of 8 of them (an octet) where any is (the list's count cleared to
-//   0 before);
+//   word, as emptyrows.comp) marks those with a background sample outside the first
+//   spans and inside the cover's, and lists each run of 8 of them (an octet) where any
+//   is (the list's count cleared to 0 before);
 // FREE_SPACE_STEP == FREE_SPACE_SIZE: one invocation writes the next step's indirect
 //   dispatch from the count (nothing read back), and FREE_SPACE_ALL's: none, unless more
 //   octets were marked than the list holds (FREE_OCTET_CAPACITY, under the GL's storage-
@@ -42,6 +44,27 @@ layout(std430, binding = FREE_OCTETS_BUFFER) buffer FreeOctets {
     uvec2 octets[];   // ((v * VIEW_H + y) * ROW_OCTETS + x / FREE_OCTET, the marked pixels' bits x % FREE_OCTET)
 };
 layout(std430, binding = FREE_ROWS_BUFFER) buffer FreeRows { ivec4 free_rows[]; };   // [v * VIEW_H + y]: free_row_spans
+// [v * COVER_BOXES + k]: x0, y0, x1, y1 (inclusive); no ray of view v outside them meets a
+// surface (stages/geometry.py cover_rects: boxes over the triangles, projected)
+layout(std430, binding = FREE_RECTS_BUFFER) readonly buffer FreeRects { ivec4 free_rects[]; };
+// [v * VIEW_H + y]: up to four spans of the row that hold every pixel inside a rectangle,
+// each first | (last + 1) << 16 (FREE_SPACE_ROWS merges them: the rectangles are read once
+// a row, not once a word, where their loads, different in every lane to llvmpipe, cost the
+// mark step 1 s on deep); an unused span is empty (first > last)
+layout(std430, binding = FREE_COVER_BUFFER) buffer FreeCover { uvec4 free_cover[]; };
+
+// The pixels x0 .. x0 + 31 inside the spans of a row's free_cover entry, as bits.
+uint span_bits(uvec4 spans, int x0) {
+    ivec4 first = ivec4(spans & 0xffffu), last = ivec4(spans >> 16u) - 1;
+    ivec4 a = max(first - x0, 0), b = min(last - x0, 31);
+    uint bits = 0u;
+    for (int k = 0; k < 4; ++k) {
+        if (a[k] > b[k]) continue;
+        uint run = b[k] - a[k] == 31 ? 0xffffffffu : (1u << uint(b[k] - a[k] + 1)) - 1u;
+        bits |= run << uint(a[k]);
+    }
+    return bits;
+}
 
 #if FREE_SPACE_STEP == FREE_SPACE_SIZE
 layout(std430, binding = FREE_DISPATCH_BUFFER) writeonly buffer FreeDispatch {
@@ -70,7 +93,26 @@ uniform float far_depth;           // no surface is farther (hrtgl/stages/geomet
 void main() {
     uint row = list_invocation();
     if (row >= uint(VIEW_H * N_VIEWS)) return;
-    free_rows[row] = free_row_spans(int(row) / VIEW_H, int(row) % VIEW_H);
+    int v = int(row) / VIEW_H, y = int(row) % VIEW_H;
+    free_rows[row] = free_row_spans(v, y);
+    // the rectangles' spans of this row, merged into four: one joins the first span it
+    // touches, else an unused one, else the nearest (spans only grow: a pixel they hold
+    // that no rectangle does is walked, as without them)
+    ivec4 first = ivec4(VIEW_W), last = ivec4(-1);
+    for (int k = 0; k < COVER_BOXES; ++k) {
+        ivec4 r = free_rects[v * COVER_BOXES + k];
+        if (y < r.y || y > r.w || r.x > r.z) continue;
+        // (as 0 / 1 vectors: GLSL 4.30 has neither && nor mix on them)
+        ivec4 empty = ivec4(greaterThan(first, last));
+        ivec4 touch = (1 - empty) * ivec4(lessThanEqual(first, ivec4(r.z + 1))) * ivec4(lessThanEqual(ivec4(r.x - 1), last));
+        ivec4 gap = max(first - r.z, r.x - last) + empty * (VIEW_W + 2);   // (an unused span is never nearest)
+        int nearest = min(min(gap.x, gap.y), min(gap.z, gap.w));
+        ivec4 want = any(bvec4(touch)) ? touch : any(bvec4(empty)) ? empty : ivec4(equal(gap, ivec4(nearest)));
+        ivec4 pick = want * ivec4(1, 1 - want.x, (1 - want.x) * (1 - want.y), (1 - want.x) * (1 - want.y) * (1 - want.z));
+        first += pick * (min(first, ivec4(r.x)) - first);
+        last += pick * (max(last, ivec4(r.z)) - last);
+    }
+    free_cover[row] = uvec4(first) | (uvec4(last + 1) << 16u);   // (VIEW_W <= 16384: rig.py MAX_TEXTURE_SIDE)
 }
 #elif FREE_SPACE_STEP == FREE_SPACE_MARK
 bool has_background(ivec3 g) {
@@ -90,9 +132,10 @@ void main() {
     ivec3 from = ivec3(x0, max(max(x0, s.y + 1), s.x), max(max(x0, s.z + 1), s.x));
     ivec3 to = ivec3(min(x1, s.x), x1, min(min(x1, s.w), s.y + 1));
     uint bits = 0u;
+    uint covered = span_bits(free_cover[row], x0);   // the others: no box meets their rays
     for (int k = 0; k < 3; ++k) {
         for (int x = from[k]; x < to[k]; ++x) {
-            if (has_background(ivec3(x, g.y, g.z))) bits |= 1u << uint(x - x0);
+            if ((covered & (1u << uint(x - x0))) != 0u && has_background(ivec3(x, g.y, g.z))) bits |= 1u << uint(x - x0);
         }
     }
     if (bits == 0u) return;
@@ -124,7 +167,11 @@ void main() {
     uint ranked = ~imageLoad(dense_links, g).r;   // complemented (reproject.comp)
     bool bg_key = key != EMPTY_KEY && key_depth(key) == DEPTH_MAX;
     bool bg_other = ranked != EMPTY_KEY && ranked_depth(ranked) == DEPTH_MAX;
-    if (!(bg_key || bg_other) || background_seen(g.z, g.x, g.y)) return;
+    if (!(bg_key || bg_other)) return;
+#if FREE_SPACE_STEP == FREE_SPACE_ALL
+    if ((span_bits(free_cover[g.z * VIEW_H + g.y], g.x) & 1u) == 0u) return;   // as FREE_SPACE_MARK
+#endif
+    if (background_seen(g.z, g.x, g.y)) return;
     if (bg_key) imageStore(dense_keys, g, uvec4(UNPROVEN_KEY));
     if (bg_other) imageStore(dense_links, g, uvec4(0u));
 }

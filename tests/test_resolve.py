@@ -235,16 +235,15 @@ def test_list_dispatches_split_into_rows_give_the_same_frame(ctx, small_display,
 
 
 def test_past_the_trace_capacity_holes_take_a_neighbours_sample(ctx, small_display, monkeypatch):
-    """A trace list one attribute layer long (98 K pixels), on the deep scene at 16 views
-    and 2 references, which lists 123 K of its 786 K pixels: the listed pixels of the first
-    dense rows (v * H + y) that fit are traced, every one of them, so those rows are what
-    they are with no limit, whatever the order of the listing's atomics; past them the holes
-    take the sample of their nearer neighbour in the row (holefill.comp HOLEFILL_OVERFLOW),
-    so no dense pixel is left empty, and the views lie between the row fill's and the full
-    trace's (measured: 33.3, 66.1, 73.1 dB). Two renderers give the same views. (With 3
-    references the free-space test proves enough background that it lists under 98 K.)
-    The overflow pass is sized on the GPU (no count read back), here in rows of at most 5
-    workgroups (MAX_GROUPS: its 48 take 10)."""
+    """A trace list held to 80,000 entries (in one attribute layer of 98 K), on the deep
+    scene at 16 views and 2 references, which lists 94 K of its 786 K pixels: the listed
+    pixels of the first dense rows (v * H + y) that fit are traced, every one of them, so
+    those rows are what they are with no limit, whatever the order of the listing's
+    atomics; past them the holes take the sample of their nearer neighbour in the row
+    (holefill.comp HOLEFILL_OVERFLOW), so no dense pixel is left empty, and the views lie
+    between the row fill's and the full trace's (measured: 33.3, 67.0, 73.1 dB). Two renderers give
+    the same views. The overflow pass is sized on the GPU (no count read back), here in
+    rows of at most 5 workgroups (MAX_GROUPS: its 48 take 10)."""
     import hrtgl.methods.hrt as hrt
     import hrtgl.stages.common as common
     scene = load_scene(SCENES / "deep.toml")
@@ -258,6 +257,7 @@ def test_past_the_trace_capacity_holes_take_a_neighbours_sample(ctx, small_displ
         r.set_resolve("fill")
         fill = psnr_per_view(r.views(0), truth).mean()
     monkeypatch.setattr(hrt, "trace_layers", lambda *args, **kw: 1)
+    monkeypatch.setattr(hrt, "trace_list_capacity", lambda ctx: 80_000)
     monkeypatch.setattr(common, "MAX_GROUPS", 5)
     runs = []
     for _ in range(2):
@@ -393,6 +393,76 @@ def test_past_the_free_space_lists_capacity_every_pixel_is_tested(ctx, small_dis
         assert int(np.frombuffer(dense.free_octets.read(size=4), np.uint32)[0]) == marked
         np.testing.assert_array_equal(short, roomy)
         assert r.dense_stats() == roomy_stats
+
+
+def test_cover_rectangles_hold_every_surface_point(ctx, small_display):
+    """The free-space test proves background outside the cover rectangles without a walk
+    (geometry.cover_rects): every point of every triangle, at every frame of the turntable,
+    projects into one of its view's rectangles, and on deep (thin poles, a ring, boxes
+    before a wall) the rectangles leave a third of the background outside them (measured:
+    half of it, over the 8 views of frame 0)."""
+    from hrtgl.stages.common import COVER_BOXES
+    from hrtgl.stages.geometry import cover_tree
+    scene = load_scene(SCENES / "deep.toml")
+    rng = np.random.default_rng(5)
+    outside = []
+    with Renderer(scene, small_display, ctx=ctx, **RIG) as r:
+        geometry, cams = r.geometry, r.cams
+        w, h = RIG["view_size"]
+        background = background_mask(r.views(0, method="ecvir"), scene)[:, ::-1]   # rows bottom-up
+        for frame in (0, 7):
+            rects = geometry.cover_rects(cams, frame)
+            assert rects.shape == (RIG["views"], COVER_BOXES, 4)
+            points = []
+            for obj, mesh in zip(scene.objects, geometry.meshes):
+                tri = mesh.positions.astype(np.float64)[mesh.indices.astype(np.int64)]
+                # each level of the mesh's cover tree holds its triangles
+                lo, hi, children = cover_tree(mesh)
+                leaves = children[:, 0] < 0
+                held = ((tri[:, None] >= lo[leaves][None, :, None] - 1e-12)
+                        & (tri[:, None] <= hi[leaves][None, :, None] + 1e-12)).all(-1).all(-1)
+                assert held.any(axis=1).all()
+                inner = ~leaves
+                kids = children[inner]
+                assert (lo[kids].min(axis=1) >= lo[inner] - 1e-9).all() and (hi[kids].max(axis=1) <= hi[inner] + 1e-9).all()
+                bary = rng.dirichlet(np.ones(3), size=(len(tri), 8))            # 8 points a triangle
+                pts = np.einsum("tkc,tcd->tkd", bary, tri).reshape(-1, 3)
+                pts = np.r_[pts, tri.reshape(-1, 3)]                              # and the vertices
+                m = scene.object_matrix(obj, frame)
+                points.append(pts @ m[:3, :3].T + m[:3, 3])
+            points = np.concatenate(points)
+            for v in range(RIG["views"]):
+                px, depth = cams.project(v, points)
+                x, y = np.floor(px[:, 0]).astype(int), np.floor(px[:, 1]).astype(int)
+                shown = (depth > cams.camera.near) & (x >= 0) & (x < w) & (y >= 0) & (y < h)
+                x, y = x[shown], y[shown]
+                r4 = rects[v]
+                held = ((x[:, None] >= r4[:, 0]) & (x[:, None] <= r4[:, 2])
+                        & (y[:, None] >= r4[:, 1]) & (y[:, None] <= r4[:, 3])).any(axis=1)
+                assert held.all(), (frame, v, int((~held).sum()))
+                if frame == 0:
+                    covered = np.zeros((h, w), bool)
+                    for x0, y0, x1, y1 in r4:
+                        covered[y0:y1 + 1, x0:x1 + 1] = True
+                    assert not (covered < ~background[v]).any()   # (what the views show is covered)
+                    outside.append((background[v] & ~covered).sum() / background[v].sum())
+        assert np.mean(outside) > 1 / 3, outside
+
+
+def test_the_cover_rectangles_change_no_view_and_spare_rays(ctx, small_display, monkeypatch):
+    """Background proven by the cover rectangles is background the walk would have proven
+    or the trace found: deep's views are bit-identical with each view wholly covered (the
+    walk everywhere), and fewer pixels are traced."""
+    from hrtgl.stages.geometry import SceneGeometry
+    scene = load_scene(SCENES / "deep.toml")
+    out = {}
+    for name in ("cover", "whole"):
+        if name == "whole":
+            monkeypatch.setattr(SceneGeometry, "cover_rects", lambda self, cams, frame: None)
+        with Renderer(scene, small_display, ctx=ctx, **RIG) as r:
+            out[name] = (r.views(0), r.dense_stats())
+    np.testing.assert_array_equal(out["cover"][0], out["whole"][0])
+    assert out["cover"][1]["traced"] < 0.9 * out["whole"][1]["traced"], (out["cover"][1], out["whole"][1])
 
 
 def test_with_trace_the_hole_fill_leaves_links_in_holes_alone(ctx, small_display, monkeypatch):

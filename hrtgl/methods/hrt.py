@@ -96,7 +96,8 @@ class HRT(Method):
             # a panel frame traces only what the panel shows (stages/shown.py)
             dense.trace_list.shown = self.shown_samples() if panel_only and f.shown_only else None
         far_depth = f.geometry.farthest_depth(f.cams, frame) if dense.free_space else None
-        dense.run(gbuf.target.depth_glo, f.cams, f.timer, far_depth)
+        cover = f.geometry.cover_rects(f.cams, frame) if dense.free_space else None
+        dense.run(gbuf.target.depth_glo, f.cams, f.timer, far_depth, cover)
         if f.resolve == "trace":
             resolver = self.resolver()
             with f.timer.stage("edges"):

@@ -34,6 +34,8 @@ SURFACE_FLAGS_BUFFER = 22    # ... as edges.comp flags them, a uint per block
 FREE_ROWS_BUFFER = 23   # freespace.comp: per dense row, the pixels proven free without a walk
 FREE_OCTETS_BUFFER = 24   # ... the runs of 8 pixels (octets) holding pixels its test must visit ...
 FREE_DISPATCH_BUFFER = 25   # ... and the workgroups over them, four octets each
+FREE_RECTS_BUFFER = 29   # ... and per dense view the rectangles outside which no ray meets a surface (geometry.cover_rects)
+FREE_COVER_BUFFER = 30   # ... those rectangles as a mask of each dense row's pixels
 TRACE_OVERFLOW_BUFFER = 26   # past the trace list's capacity: the rows listed again (glsl/common_trace_overflow.glsl)
 # image units
 KEY_IMAGE = 0
@@ -85,6 +87,8 @@ EDGE_LEFT_BIT = 1 << (MATERIAL_BITS + 1)    # ... its left neighbour (refedges.c
 assert MATERIAL_BITS + 2 <= 32
 FREE_INF = 3.0e38  # the view depth the free-space test gives "nothing drawn"
 FREE_SPACE_RANKS = 2  # references the free-space test asks per view: the bracketing pair (nearer first)
+COVER_BOXES = 32     # boxes over the scene's triangles whose projections bound where rays can meet a surface (geometry.cover_rects)
+COVER_MARGIN = 2     # pixels those rectangles reach past the projected boxes (rounding)
 FREE_ROW_MARGIN = 2   # pixels by which freespace.comp's per-row proven spans keep clear of their bounds (rounding)
 FREE_MARGIN = 0.01    # the free-space test's surface must lie this fraction behind the ray's farthest point in a column
 FILL_MODES = {name: i for i, name in enumerate(FILLS)}       # the shaders' FILL_MODE values
@@ -113,7 +117,7 @@ def defines(**extra) -> dict:
         "TRACE_LIST_BUFFER": TRACE_LIST_BUFFER, "SLOT_MATERIAL_BUFFER": SLOT_MATERIAL_BUFFER, "SLOT_UV_BUFFER": SLOT_UV_BUFFER,
         "ATTRIBUTE_IMAGE": ATTRIBUTE_IMAGE, "RESOLVE_FILL": RESOLVE_MODES["fill"], "RESOLVE_TRACE": RESOLVE_MODES["trace"], "KEY_IMAGE": KEY_IMAGE, "LINK_IMAGE": LINK_IMAGE,
         "UNIT_SHOWN": UNIT_SHOWN, "UNIT_MATERIALS": UNIT_MATERIALS, "UNIT_DEPTH_BOUNDS": UNIT_DEPTH_BOUNDS, "UNIT_SHOWN_LIST": UNIT_SHOWN_LIST, "SHOWN_LIST_BUFFER": SHOWN_LIST_BUFFER, "OVERFLOW_DISPATCH_BUFFER": OVERFLOW_DISPATCH_BUFFER, "FAR_DISPATCH_BUFFER": FAR_DISPATCH_BUFFER,
-        "SURFACE_BLOCKS_BUFFER": SURFACE_BLOCKS_BUFFER, "FREE_ROWS_BUFFER": FREE_ROWS_BUFFER, "FREE_OCTETS_BUFFER": FREE_OCTETS_BUFFER, "FREE_DISPATCH_BUFFER": FREE_DISPATCH_BUFFER,
+        "SURFACE_BLOCKS_BUFFER": SURFACE_BLOCKS_BUFFER, "FREE_ROWS_BUFFER": FREE_ROWS_BUFFER, "FREE_OCTETS_BUFFER": FREE_OCTETS_BUFFER, "FREE_DISPATCH_BUFFER": FREE_DISPATCH_BUFFER, "FREE_RECTS_BUFFER": FREE_RECTS_BUFFER, "FREE_COVER_BUFFER": FREE_COVER_BUFFER,
         "FREE_SPACE_ROWS": FREE_SPACE_STEPS["rows"], "FREE_SPACE_MARK": FREE_SPACE_STEPS["mark"], "FREE_SPACE_SIZE": FREE_SPACE_STEPS["size"],
         "FREE_SPACE_PIXELS": FREE_SPACE_STEPS["pixels"], "FREE_SPACE_ALL": FREE_SPACE_STEPS["all"], "FREE_ROW_MARGIN": FREE_ROW_MARGIN, "SURFACE_FLAGS_BUFFER": SURFACE_FLAGS_BUFFER,
         "SURFACE_BLOCK": SURFACE_BLOCK, "SHADE_LIST_SHOWN": SHADE_LIST_STEPS["shown"],

@@ -19,7 +19,7 @@ import numpy as np
 from .. import gl
 from ..cameras import warp_spans
 from ..errors import HrtglError
-from .common import (RESOLVE_MODES, BOUNDS_BLOCK, BOUNDS_SUPER, BOUNDS_BUFFER, CRACK_SURFACE, EMPTYROWS_STEPS, FAR_DISPATCH_BUFFER, FILL_MODES, FREE_DISPATCH_BUFFER, FREE_ROWS_BUFFER, FREE_OCTETS_BUFFER, FREE_SPACE_RANKS, FREE_SPACE_STEPS, HOLEFILL_PASSES, HOLEFILL_WG, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, REF_OF_RANK_BUFFER, REPROJECT_WG, UNIT_DEPTH_BOUNDS,
+from .common import (RESOLVE_MODES, BOUNDS_BLOCK, BOUNDS_SUPER, BOUNDS_BUFFER, COVER_BOXES, CRACK_SURFACE, EMPTYROWS_STEPS, FAR_DISPATCH_BUFFER, FILL_MODES, FREE_DISPATCH_BUFFER, FREE_ROWS_BUFFER, FREE_OCTETS_BUFFER, FREE_RECTS_BUFFER, FREE_COVER_BUFFER, FREE_SPACE_RANKS, FREE_SPACE_STEPS, HOLEFILL_PASSES, HOLEFILL_WG, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, REF_OF_RANK_BUFFER, REPROJECT_WG, UNIT_DEPTH_BOUNDS,
                      STATS_BUFFER, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_DEPTH, barrier, defines, run_groups,
                      buffer_texture_texels, set_camera, set_uniform, storage_block_entries)
 
@@ -163,6 +163,7 @@ class DenseViews:
         self.free_space = free_space
         self.depthbounds = self.freespace = self.freerows = self.freemark = self.freesize = self.freeall = None
         self.bounds_buffer = self.bounds_texture = self.free_rows = self.free_octets = self.free_dispatch = None
+        self.free_rects = self.free_cover = None
         if free_space or self.far:     # the free-space test and farwarp.comp read the depth bounds
             self.depthbounds = programs.compute("depthbounds.comp", defines(**dict(extra, WG_X=HOLEFILL_WG)))
             self.bounds_buffer = ctx.buffer(reserve=2 * 4 * self.refs * h * self.bounds_stride)
@@ -172,7 +173,7 @@ class DenseViews:
             self.free_capacity = min(self.views * h * row_octets, free_octet_capacity(ctx))
             free = dict(extra, WG_X=HOLEFILL_WG, FREE_SPACE_RANKS=min(self.refs, FREE_SPACE_RANKS),
                         FREE_OCTET_CAPACITY=self.free_capacity, WG_ALL=HOLEFILL_WG, FREE_OCTET=FREE_OCTET,
-                        ROW_OCTETS=row_octets, GROUP_OCTETS=FREE_TEST_OCTETS)
+                        ROW_OCTETS=row_octets, GROUP_OCTETS=FREE_TEST_OCTETS, COVER_BOXES=COVER_BOXES)
             self.freerows = programs.compute("freespace.comp", defines(**dict(free, FREE_SPACE_STEP=FREE_SPACE_STEPS["rows"])))
             self.freemark = programs.compute("freespace.comp", defines(**dict(free, WG_X=EMPTYROWS_WG, FREE_SPACE_STEP=FREE_SPACE_STEPS["mark"])))
             self.freesize = programs.compute("freespace.comp", defines(**dict(free, WG_X=1, FREE_SPACE_STEP=FREE_SPACE_STEPS["size"])))
@@ -181,6 +182,8 @@ class DenseViews:
             self.free_rows = ctx.buffer(reserve=16 * self.views * h)
             self.free_octets = ctx.buffer(reserve=16 + 8 * self.free_capacity)
             self.free_dispatch = ctx.buffer(np.array([0, 1, 1, 0] * 2, np.uint32).tobytes())
+            self.free_rects = ctx.buffer(reserve=16 * COVER_BOXES * self.views)   # run(): cover_rects
+            self.free_cover = ctx.buffer(reserve=16 * self.views * h)   # freespace.comp: four spans a row
             texels = 2 * self.refs * h * self.bounds_stride
             if texels > buffer_texture_texels(ctx):
                 raise HrtglError(f"{self.refs} references of {h} rows need {texels} depth-bound texels, over this GL's "
@@ -202,17 +205,25 @@ class DenseViews:
             set_uniform(prog, "ref_view", np.asarray(rig.ref_views, dtype=np.int32))
             set_uniform(prog, "warp_span", spans.astype(np.int32))
 
-    def run(self, depth_glo: int, cams, timer, far_depth: float | None = None) -> None:
+    def run(self, depth_glo: int, cams, timer, far_depth: float | None = None,
+            cover: np.ndarray | None = None) -> None:
         """Clear, reproject, fill, from the references' depth array ``depth_glo``.
         ``cams``: the current camera array (d_h and spacing may change between frames
         without reallocating anything). ``far_depth``: no surface lies farther from the
         cameras this frame (the free-space test walks each ray up to it; default: the
-        far plane)."""
+        far plane). ``cover``: (views, COVER_BOXES, 4) rectangles outside which no ray
+        meets a surface this frame (geometry.cover_rects; the free-space test proves the
+        background there without a walk); default: each view whole."""
         w, h = self.size
         if self.freespace is not None:
             far = cams.camera.far
             for prog in self.free_tests:
                 set_uniform(prog, "far_depth", float(min(far, far_depth) if far_depth else far))
+            if cover is None:
+                cover = np.tile(np.array([0, 0, w - 1, h - 1], np.int32), (self.views, COVER_BOXES, 1))
+            if cover.shape != (self.views, COVER_BOXES, 4):
+                raise ValueError(f"cover rectangles of shape {cover.shape}, not {(self.views, COVER_BOXES, 4)}")
+            self.free_rects.write(np.ascontiguousarray(cover, np.int32).tobytes())
         for prog in (self.reproject, self.reproject_other, self.farwarp, *self.free_tests, self.depthbounds):
             if prog is None:
                 continue
@@ -261,6 +272,8 @@ class DenseViews:
                 self.free_octets.write(np.zeros(1, np.uint32).tobytes())
                 self.free_rows.bind_to_storage_buffer(FREE_ROWS_BUFFER)
                 self.free_octets.bind_to_storage_buffer(FREE_OCTETS_BUFFER)
+                self.free_rects.bind_to_storage_buffer(FREE_RECTS_BUFFER)
+                self.free_cover.bind_to_storage_buffer(FREE_COVER_BUFFER)
                 run_groups(self.freerows, holefill_groups(self.views, self.size))   # a row each, as the hole fill
                 barrier(self.ctx, "storage")
                 self.freemark.run(math.ceil(self.mask_words / EMPTYROWS_WG), h, self.views)
@@ -330,7 +343,7 @@ class DenseViews:
                     self.programs.put(prog)
             self.programs.put(self.holefill)
         for name in ("keys", "links", "ref_of_rank_buffer", "stats_buffer", "bounds_texture", "bounds_buffer", "far_rows",
-                     "far_dispatch", "free_rows", "free_octets", "free_dispatch", "trace_list"):
+                     "far_dispatch", "free_rows", "free_octets", "free_dispatch", "free_rects", "free_cover", "trace_list"):
             obj = getattr(self, name, None)
             if obj is not None:
                 obj.release()

@@ -12,13 +12,88 @@ Objects of one part and no texture take exactly the single-draw path.
 """
 from __future__ import annotations
 
+import heapq
+
 import moderngl
 import numpy as np
 
+from ..errors import HrtglError
 from ..meshes import MeshData, build_mesh
 from ..scene import Scene
 from .. import gl
-from .common import UNIT_DIFFUSE_MAP, UNIT_MATERIALS, set_matrix, set_uniform
+from .common import COVER_BOXES, COVER_MARGIN, UNIT_DIFFUSE_MAP, UNIT_MATERIALS, set_matrix, set_uniform
+
+
+COVER_TREE_DEPTH = 7   # levels of each mesh's cover tree below its root (at most 128 leaves)
+
+
+def cover_tree(mesh: MeshData, depth: int = COVER_TREE_DEPTH) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A binary tree of boxes over ``mesh``'s triangles (its own space): each node's
+    triangles split in halves at the median of their centroids along the widest axis,
+    ``depth`` times (a node of one triangle is a leaf). (lo (n, 3), hi (n, 3), children
+    (n, 2), -1 at a leaf), float64 boxes padded for rounding; node 0 is the root, each
+    level's nodes after the level above."""
+    pos = mesh.positions.astype(np.float64)
+    idx = mesh.indices.astype(np.int64).reshape(-1, 3)
+    v0, v1, v2 = pos[idx[:, 0]], pos[idx[:, 1]], pos[idx[:, 2]]
+    t_lo, t_hi = np.minimum(np.minimum(v0, v1), v2), np.maximum(np.maximum(v0, v1), v2)
+    centre = (v0 + v1 + v2) / 3.0
+    pad = 1e-5 * max(1.0, float(np.abs(pos).max()))
+    perm = np.arange(len(idx))       # the triangles, each node of a level holding a run of it
+    runs = np.array([[0, len(idx)]])  # this level's nodes: perm[a:b]
+    lo, hi, children = [], [], []
+    first_id = 0                     # the id of this level's first node
+    for d in range(depth + 1):
+        # reduceat over the runs' starts and ends (a sentinel row past the end): the even
+        # entries reduce each run
+        cuts = runs.ravel()
+        lo.append(np.minimum.reduceat(np.r_[t_lo[perm], t_lo[:1]], cuts)[::2] - pad)
+        hi.append(np.maximum.reduceat(np.r_[t_hi[perm], t_hi[:1]], cuts)[::2] + pad)
+        kids = np.full((len(runs), 2), -1, np.int64)
+        nxt = []
+        if d < depth:
+            for k, (a, b) in enumerate(runs):
+                if b - a < 2:
+                    continue      # one triangle: a leaf
+                run = perm[a:b]
+                c = centre[run]
+                axis = int(np.argmax(c.max(0) - c.min(0)))
+                mid = a + (b - a) // 2
+                perm[a:b] = run[np.argpartition(c[:, axis], (b - a) // 2)]
+                kids[k] = first_id + len(runs) + len(nxt), first_id + len(runs) + len(nxt) + 1
+                nxt += [(a, mid), (mid, b)]
+        children.append(kids)
+        first_id += len(runs)
+        if not nxt:
+            break
+        runs = np.array(nxt)
+    return np.concatenate(lo), np.concatenate(hi), np.concatenate(children)
+
+
+def box_corners(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """(n, 8, 3) corners of boxes lo, hi (n, 3)."""
+    sel = np.array([[i >> 2 & 1, i >> 1 & 1, i & 1] for i in range(8)], bool)
+    return np.where(sel[None], hi[:, None], lo[:, None])
+
+
+def project_rects(cams, views, corners: np.ndarray) -> np.ndarray:
+    """(len(views), n, 4) int32 inclusive pixel rectangles x0, y0, x1, y1 (y up from the
+    bottom row) holding every pixel whose centre's ray meets one of the boxes (n, 8, 3
+    world corners) in each dense view of ``views``, COVER_MARGIN pixels wider, clipped to
+    the view; a box reaching behind the cameras' near plane takes the whole view, one
+    wholly outside it an empty rectangle (x0 > x1)."""
+    w, h = cams.rig.view_size
+    n = len(corners)
+    mats = np.stack([cams.view_projection(v) for v in views])                    # (V, 4, 4)
+    clip = np.einsum("vij,pj->vpi", mats, np.c_[corners.reshape(-1, 3), np.ones(n * 8)]).reshape(len(views), n, 8, 4)
+    behind = (clip[..., 3] <= cams.camera.near * 0.5).any(axis=2)                 # (V, n)
+    wq = np.where(behind[..., None, None], 1.0, clip[..., 3:4])
+    px = (clip[..., :2] / wq + 1.0) * 0.5 * np.array([w, h])
+    lo = np.floor(px.min(axis=2) - 0.5) - COVER_MARGIN            # pixel centres lie at x + 0.5
+    hi = np.ceil(px.max(axis=2) - 0.5) + COVER_MARGIN
+    lo = np.where(behind[..., None], 0, np.maximum(lo, 0))
+    hi = np.where(behind[..., None], [w - 1, h - 1], np.minimum(hi, [w - 1, h - 1]))
+    return np.concatenate([lo, hi], axis=-1).astype(np.int32)
 
 
 class SceneGeometry:
@@ -34,6 +109,7 @@ class SceneGeometry:
             lo, hi = mesh.positions.min(0).astype(np.float64), mesh.positions.max(0).astype(np.float64)
             self._corners.append(np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
                                            for z in (lo[2], hi[2])]))
+        self._cover = None   # cover_tree of each mesh, made by the first cover_rects
         self._buffers = []
         for mesh in self.meshes:
             interleaved = np.hstack([mesh.positions, mesh.normals]).astype(np.float32)
@@ -119,6 +195,44 @@ class SceneGeometry:
             pts = corners @ m[:3, :3].T + m[:3, 3]
             best = max(best, float(((pts - cams.position) @ cams.forward).max()))
         return best
+
+    def cover_rects(self, cams, frame: int) -> np.ndarray:
+        """(views, COVER_BOXES, 4) int32: per dense view, rectangles x0, y0, x1, y1 (pixels,
+        inclusive; y up from the bottom row, as the dense arrays) outside which no pixel's
+        ray meets a surface at this frame (project_rects; unused entries are empty).
+        freespace.comp proves the background samples outside them free without a walk.
+        The boxes are a cut through the meshes' cover trees: from their roots, the box
+        whose rectangle in the middle view is largest is replaced by its two children,
+        while there is room (a box reaching behind the near plane first)."""
+        if self._cover is None:
+            self._cover = [cover_tree(mesh) for mesh in self.meshes]
+        trees = []
+        for obj, (lo, hi, children) in zip(self.scene.objects, self._cover):
+            m = self.scene.object_matrix(obj, frame)
+            trees.append((box_corners(lo, hi) @ m[:3, :3].T + m[:3, 3], children))
+        middle = [cams.rig.views // 2]
+        areas = []
+        for corners, _ in trees:
+            r = project_rects(cams, middle, corners)[0]
+            areas.append(np.maximum(0, r[:, 2] - r[:, 0] + 1) * np.maximum(0, r[:, 3] - r[:, 1] + 1))
+        cut = [(-float(areas[t][0]), t, 0) for t in range(len(trees))]
+        if len(cut) > COVER_BOXES:
+            raise HrtglError(f"scene '{self.scene.name}' has {len(cut)} objects; the free-space test's cover "
+                             f"takes at most {COVER_BOXES} (COVER_BOXES)")
+        heapq.heapify(cut)
+        done = []
+        while cut and len(cut) + len(done) < COVER_BOXES:
+            neg, t, node = heapq.heappop(cut)
+            kids = trees[t][1][node]
+            if kids[0] < 0 or neg == 0.0:
+                done.append((neg, t, node))   # a leaf, or a box outside the view
+                continue
+            for k in kids:
+                heapq.heappush(cut, (-float(areas[t][k]), t, int(k)))
+        chosen = np.concatenate([trees[t][0][[node]] for _, t, node in cut + done])   # (boxes, 8, 3)
+        out = np.tile(np.array([1, 1, 0, 0], np.int32), (cams.rig.views, COVER_BOXES, 1))
+        out[:, :len(chosen)] = project_rects(cams, range(cams.rig.views), chosen)
+        return out
 
     def _vaos_for(self, prog, uv: bool = False):
         key = id(prog)   # the entry holds prog, so the id stays its own
