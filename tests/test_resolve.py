@@ -449,6 +449,28 @@ def test_cover_rectangles_hold_every_surface_point(ctx, small_display):
         assert np.mean(outside) > 1 / 3, outside
 
 
+def test_more_objects_than_cover_boxes_cover_each_view_whole(ctx, small_display, tmp_path):
+    """A scene of more objects than COVER_BOXES gets no cover (each view whole: the walk
+    tests every background sample, as before the cover), and renders: not refused."""
+    from hrtgl.stages.common import COVER_BOXES
+    spheres = "".join(f"""
+[[objects]]
+primitive = "icosphere"
+translate = [{-1.6 + 0.1 * k:.2f}, {0.3 * (k % 3) - 0.3:.2f}, {-0.05 * k:.2f}]
+params = {{ radius = 0.06, subdivisions = 1 }}
+""" for k in range(COVER_BOXES + 1))
+    text = MINIMAL_SCENE.split("[[objects]]")[0] + spheres
+    scene = load_scene(write_scene(tmp_path, text))
+    assert len(scene.objects) == COVER_BOXES + 1
+    with Renderer(scene, small_display, ctx=ctx, **RIG) as r:
+        w, h = RIG["view_size"]
+        rects = r.geometry.cover_rects(r.cams, 0)
+        assert (rects == np.array([0, 0, w - 1, h - 1])).all()
+        views = r.views(0)
+        truth = r.views(0, method="ecvir")
+    assert psnr_per_view(views, truth).min() > 36.0
+
+
 def test_the_cover_rectangles_change_no_view_and_spare_rays(ctx, small_display, monkeypatch):
     """Background proven by the cover rectangles is background the walk would have proven
     or the trace found: deep's views are bit-identical with each view wholly covered (the

@@ -17,7 +17,6 @@ import heapq
 import moderngl
 import numpy as np
 
-from ..errors import HrtglError
 from ..meshes import MeshData, build_mesh
 from ..scene import Scene
 from .. import gl
@@ -203,7 +202,12 @@ class SceneGeometry:
         freespace.comp proves the background samples outside them free without a walk.
         The boxes are a cut through the meshes' cover trees: from their roots, the box
         whose rectangle in the middle view is largest is replaced by its two children,
-        while there is room (a box reaching behind the near plane first)."""
+        while there is room (a box reaching behind the near plane first). A scene of more
+        objects than COVER_BOXES gets each view whole."""
+        w, h = cams.rig.view_size
+        if len(self.meshes) > COVER_BOXES:
+            # more objects than boxes: each view whole (the walk tests every background sample)
+            return np.tile(np.array([0, 0, w - 1, h - 1], np.int32), (cams.rig.views, COVER_BOXES, 1))
         if self._cover is None:
             self._cover = [cover_tree(mesh) for mesh in self.meshes]
         trees = []
@@ -216,9 +220,6 @@ class SceneGeometry:
             r = project_rects(cams, middle, corners)[0]
             areas.append(np.maximum(0, r[:, 2] - r[:, 0] + 1) * np.maximum(0, r[:, 3] - r[:, 1] + 1))
         cut = [(-float(areas[t][0]), t, 0) for t in range(len(trees))]
-        if len(cut) > COVER_BOXES:
-            raise HrtglError(f"scene '{self.scene.name}' has {len(cut)} objects; the free-space test's cover "
-                             f"takes at most {COVER_BOXES} (COVER_BOXES)")
         heapq.heapify(cut)
         done = []
         while cut and len(cut) + len(done) < COVER_BOXES:
