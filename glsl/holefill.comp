@@ -26,7 +26,7 @@
 // where the bracketing pair disagree on what is in front, one that only a reference
 // farther than the pair reaches, and a sample behind a stretched surface (close_stretch).
 // Past the trace list's capacity, HOLEFILL_PASS == HOLEFILL_OVERFLOW (after the trace)
-// gives each hole still empty the sample of its nearer neighbour in the row (dispatched
+// gives each hole still empty the sample of a neighbour in the row (dispatched
 // indirectly: resolve.comp sizes it, no workgroups where nothing overflowed, so the frame
 // never waits on reading the count back).
 layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
@@ -142,8 +142,13 @@ void close_stretch(int y, int v, int x1, int x2, uint k1, uint k2) {
 
 #if HOLEFILL_PASS == HOLEFILL_OVERFLOW
 // Past the trace list's capacity (RESOLVE_TRACE, after resolve.comp): a hole the trace
-// never reached takes the key and link of the nearer pixel with a sample in its row
-// (the left one at equal distance), as the row held them before this pass.
+// never reached takes the key and link of a pixel with a sample in its row, as the row
+// held them before this pass: between two of one surface the nearer (the left one at
+// equal distance), between two at different depths the farther, and at a row's end the
+// one there is. (The nearer one always: 16 views of 256x192, 2 references, the list held
+// to 10 K entries, spheres 51.27 / 36.05 dB mean / worst, knot 46.45 / 31.42, to 80 K
+// deep 67.03 / 23.30, to 100 K the city 36.86 / 21.96; the farther across depths: 52.91 /
+// 37.06, 46.81 / 32.06, 67.12 / 23.96, 36.86 / 21.88.)
 void main() {
     int row = int(list_invocation());
     if (row >= VIEW_H * N_VIEWS) return;
@@ -157,7 +162,17 @@ void main() {
         }
         int next = x + 1;   // pixels ahead are as the row held them
         while (next < VIEW_W && imageLoad(dense_keys, ivec3(next, y, v)).r == EMPTY_KEY) ++next;
-        int from = last < 0 ? next : (next >= VIEW_W || x - last <= next - x ? last : next);
+        int from;
+        if (last < 0 || next >= VIEW_W) {
+            from = last < 0 ? next : last;
+        } else {
+            // between two surfaces at different depths the hole is a disocclusion: what
+            // shows there is what lies behind, the farther side (FILL_BACKGROUND's rule);
+            // within one surface, the nearer pixel
+            uint kl = imageLoad(dense_keys, ivec3(last, y, v)).r, kr = imageLoad(dense_keys, ivec3(next, y, v)).r;
+            bool one_surface = abs(int(key_depth(kl)) - int(key_depth(kr))) <= SAME_SURFACE_BINS;
+            from = one_surface ? (x - last <= next - x ? last : next) : (key_depth(kl) >= key_depth(kr) ? last : next);
+        }
         if (from >= VIEW_W) break;   // nothing in the row has a sample
         imageStore(dense_keys, ivec3(x, y, v), imageLoad(dense_keys, ivec3(from, y, v)));
         imageStore(dense_links, ivec3(x, y, v), imageLoad(dense_links, ivec3(from, y, v)));
