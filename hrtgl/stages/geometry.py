@@ -83,7 +83,14 @@ def project_rects(cams, views, corners: np.ndarray) -> np.ndarray:
     wholly outside it an empty rectangle (x0 > x1)."""
     w, h = cams.rig.view_size
     n = len(corners)
-    mats = np.stack([cams.view_projection(v) for v in views])                    # (V, 4, 4)
+    # the views share one orientation (cameras.view_matrix): one look-at, moved along the rig
+    base = cams.view_matrix(0)
+    mats = []
+    for v in views:
+        view = base.copy()
+        view[:3, 3] -= base[:3, :3] @ ((cams.offsets[v] - cams.offsets[0]) * cams.right)
+        mats.append(cams.projection(v) @ view)
+    mats = np.stack(mats)                                                          # (V, 4, 4)
     clip = np.einsum("vij,pj->vpi", mats, np.c_[corners.reshape(-1, 3), np.ones(n * 8)]).reshape(len(views), n, 8, 4)
     behind = (clip[..., 3] <= cams.camera.near * 0.5).any(axis=2)                 # (V, n)
     wq = np.where(behind[..., None, None], 1.0, clip[..., 3:4])
