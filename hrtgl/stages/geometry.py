@@ -79,8 +79,9 @@ def project_rects(cams, views, corners: np.ndarray) -> np.ndarray:
     """(len(views), n, 4) int32 inclusive pixel rectangles x0, y0, x1, y1 (y up from the
     bottom row) holding every pixel whose centre's ray meets one of the boxes (n, 8, 3
     world corners) in each dense view of ``views``, COVER_MARGIN pixels wider, clipped to
-    the view; a box reaching behind the cameras' near plane takes the whole view, one
-    wholly outside it an empty rectangle (x0 > x1)."""
+    the view; a box with a corner nearer the cameras' plane than half the near distance
+    (or behind it, where the projection flips) takes the whole view, one wholly beside
+    the view an empty rectangle (x0 > x1 or y0 > y1)."""
     w, h = cams.rig.view_size
     n = len(corners)
     # the views share one orientation (cameras.view_matrix): one look-at, moved along the rig
@@ -209,7 +210,7 @@ class SceneGeometry:
         freespace.comp proves the background samples outside them free without a walk.
         The boxes are a cut through the meshes' cover trees: from their roots, the box
         whose rectangle in the middle view is largest is replaced by its two children,
-        while there is room (a box reaching behind the near plane first). A scene of more
+        while there is room (a box that takes the whole view first). A scene of more
         objects than COVER_BOXES gets each view whole."""
         w, h = cams.rig.view_size
         if len(self.meshes) > COVER_BOXES:
