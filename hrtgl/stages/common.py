@@ -148,10 +148,22 @@ def barrier(ctx, *kinds: str) -> None:
     ctx.memory_barrier(bits)
 
 
+def storage_block_bytes(ctx) -> int:
+    """The most bytes one storage block may hold on this GL (llvmpipe: 128 MiB)."""
+    return int(ctx.info.get("GL_MAX_SHADER_STORAGE_BLOCK_SIZE", 1 << 27))
+
+
 def storage_block_entries(ctx, header_bytes: int, entry_bytes: int) -> int:
     """Entries a storage-buffer list (a header, then the entries) holds at most: what the
-    GL's storage-block size allows (llvmpipe: 128 MiB)."""
-    return (int(ctx.info.get("GL_MAX_SHADER_STORAGE_BLOCK_SIZE", 1 << 27)) - header_bytes) // entry_bytes
+    GL's storage-block size allows."""
+    return (storage_block_bytes(ctx) - header_bytes) // entry_bytes
+
+
+def whole_cover(views: int, view_size) -> np.ndarray:
+    """(views, COVER_BOXES, 4) cover rectangles that are each view whole (no ray proven to
+    meet nothing: the free-space walk tests every background sample)."""
+    w, h = view_size
+    return np.tile(np.array([0, 0, w - 1, h - 1], np.int32), (views, COVER_BOXES, 1))
 
 
 def buffer_texture_texels(ctx) -> int:

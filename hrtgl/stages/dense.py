@@ -21,7 +21,7 @@ from ..cameras import warp_spans
 from ..errors import HrtglError
 from .common import (RESOLVE_MODES, BOUNDS_BLOCK, BOUNDS_SUPER, BOUNDS_BUFFER, COVER_BOXES, CRACK_SURFACE, EMPTYROWS_STEPS, FAR_DISPATCH_BUFFER, FILL_MODES, FREE_DISPATCH_BUFFER, FREE_ROWS_BUFFER, FREE_OCTETS_BUFFER, FREE_RECTS_BUFFER, FREE_COVER_BUFFER, FREE_SPACE_RANKS, FREE_SPACE_STEPS, HOLEFILL_PASSES, HOLEFILL_WG, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, REF_OF_RANK_BUFFER, REPROJECT_WG, UNIT_DEPTH_BOUNDS,
                      STATS_BUFFER, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_DEPTH, barrier, defines, run_groups,
-                     buffer_texture_texels, set_camera, set_uniform, storage_block_entries)
+                     buffer_texture_texels, set_camera, set_uniform, storage_block_entries, whole_cover)
 
 EMPTY_KEY = 0xFFFFFFFF
 BYTES_PER_PIXEL = 8
@@ -220,7 +220,7 @@ class DenseViews:
             for prog in self.free_tests:
                 set_uniform(prog, "far_depth", float(min(far, far_depth) if far_depth else far))
             if cover is None:
-                cover = np.tile(np.array([0, 0, w - 1, h - 1], np.int32), (self.views, COVER_BOXES, 1))
+                cover = whole_cover(self.views, self.size)
             if cover.shape != (self.views, COVER_BOXES, 4):
                 raise ValueError(f"cover rectangles of shape {cover.shape}, not {(self.views, COVER_BOXES, 4)}")
             self.free_rects.write(np.ascontiguousarray(cover, np.int32).tobytes())

@@ -20,7 +20,7 @@ import numpy as np
 from ..meshes import MeshData, build_mesh
 from ..scene import Scene
 from .. import gl
-from .common import COVER_BOXES, COVER_MARGIN, UNIT_DIFFUSE_MAP, UNIT_MATERIALS, set_matrix, set_uniform
+from .common import COVER_BOXES, COVER_MARGIN, UNIT_DIFFUSE_MAP, UNIT_MATERIALS, set_matrix, set_uniform, whole_cover
 
 
 COVER_TREE_DEPTH = 7   # levels of each mesh's cover tree below its root (at most 128 leaves)
@@ -114,8 +114,7 @@ class SceneGeometry:
         self._corners = []
         for mesh in self.meshes:
             lo, hi = mesh.positions.min(0).astype(np.float64), mesh.positions.max(0).astype(np.float64)
-            self._corners.append(np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
-                                           for z in (lo[2], hi[2])]))
+            self._corners.append(box_corners(lo[None], hi[None])[0])
         self._cover = None   # cover_tree of each mesh, made by the first cover_rects
         self._buffers = []
         for mesh in self.meshes:
@@ -212,10 +211,8 @@ class SceneGeometry:
         whose rectangle in the middle view is largest is replaced by its two children,
         while there is room (a box that takes the whole view first). A scene of more
         objects than COVER_BOXES gets each view whole."""
-        w, h = cams.rig.view_size
         if len(self.meshes) > COVER_BOXES:
-            # more objects than boxes: each view whole (the walk tests every background sample)
-            return np.tile(np.array([0, 0, w - 1, h - 1], np.int32), (cams.rig.views, COVER_BOXES, 1))
+            return whole_cover(cams.rig.views, cams.rig.view_size)   # more objects than boxes
         if self._cover is None:
             self._cover = [cover_tree(mesh) for mesh in self.meshes]
         trees = []

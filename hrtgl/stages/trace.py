@@ -15,7 +15,7 @@ from .. import bvh as bvh_mod
 from ..errors import HrtglError
 from ..gl import GL_RGBA32UI, BufferTexture, release_framebuffer
 from .common import (HIT_TEXTURE_LIMIT, SLOT_MATERIAL_BUFFER, SLOT_UV_BUFFER, UNIT_BVH_NODES, UNIT_HIT_TEXTURES,
-                     buffer_texture_texels, defines, set_camera, set_lights, set_uniform)
+                     buffer_texture_texels, defines, set_camera, set_lights, set_uniform, storage_block_bytes)
 
 # shader storage bindings, clear of common.py's (0..5, with room for more)
 BVH_TRIANGLE_BUFFER = 9
@@ -48,11 +48,6 @@ def motion_groups(scene) -> list[list[int]]:
     moving = [i for i, o in enumerate(scene.objects) if o.animated and scene.turntable is not None]
     fixed = [i for i in range(len(scene.objects)) if i not in moving]
     return [g for g in (moving, fixed) if g]
-
-
-def storage_block_bytes(ctx) -> int:
-    """The most bytes one storage block may hold on this GL (llvmpipe: 128 MiB)."""
-    return int(ctx.info.get("GL_MAX_SHADER_STORAGE_BLOCK_SIZE", 1 << 27))
 
 
 class SceneBVH:
