@@ -48,6 +48,47 @@ float sample_z(uvec4 s, out bool drawn) {
     return drawn ? z : far_plane;
 }
 
+// Boxes over the scene that some ray of a view may meet where neither reference that
+// brackets it has that stretch of the ray in its frame (stages/resolve.py unseen_boxes):
+// per view UNSEEN_STRIDE texels, the first (boxes listed, the pair's offsets D in target
+// pixels), then each box's low and high world corners. Usually none: the test below is
+// then one texel fetch a pixel.
+layout(binding = UNIT_UNSEEN_BOXES) uniform samplerBuffer unseen_boxes;   // (moderngl sets no samplerBuffer uniform)
+
+// Past which t = d_h / z (nearer) pixel x's ray leaves the frame of the reference at offset
+// D: its point at t lies at column u = x + 0.5 - D + D t, the frame holds [-g, W + g)
+// (common_freespace.glsl's u; stages/resolve.py frame_exit).
+float frame_exit(float x, float D) {
+    float u_inf = x + 0.5 - D;
+    if (D == 0.0) return 3.0e38;
+    return ((D > 0.0 ? float(VIEW_W + ref_guard) : -float(ref_guard)) - u_inf) / D;
+}
+
+// Might the ray of pixel g, in front of its sample at view depth z_sample, meet something
+// where neither bracketing reference had it in its frame? (A box of unseen_boxes that the
+// ray's stretch from the near plane to there, or to UNSEEN_MARGIN in front of the sample,
+// meets.) Such a sample may be hidden by what no reference saw: a sphere beside the
+// cameras, a pole in rows where the references see nothing at all.
+bool meets_unseen_box(ivec3 g, float z_sample) {
+    int base = g.z * UNSEEN_STRIDE;
+    vec4 head = texelFetch(unseen_boxes, base);
+    int count = int(head.x);
+    if (count == 0) return false;
+    float t_pair = max(frame_exit(float(g.x), head.y), frame_exit(float(g.x), head.z));
+    float z_end = min(t_pair > 0.0 ? zero_parallax / t_pair : 3.0e38, z_sample * (1.0 - UNSEEN_MARGIN));
+    if (z_end <= near_plane) return false;
+    vec3 o = view_eye(g.z);
+    vec3 d = view_point(vec3(0.0), g.z, vec2(g.xy) + 0.5, vec2(VIEW_W, VIEW_H), 1.0);   // t: the view depth
+    vec3 inv = 1.0 / mix(d, vec3(1e-20), lessThan(abs(d), vec3(1e-20)));
+    for (int k = 0; k < count; ++k) {
+        vec3 t0 = (texelFetch(unseen_boxes, base + 1 + 2 * k).xyz - o) * inv;
+        vec3 t1 = (texelFetch(unseen_boxes, base + 2 + 2 * k).xyz - o) * inv;
+        vec3 tmin = min(t0, t1), tmax = max(t0, t1);
+        if (max(max(tmin.x, tmin.y), max(tmin.z, near_plane)) <= min(min(tmax.x, tmax.y), min(tmax.z, z_end))) return true;
+    }
+    return false;
+}
+
 // The nearest sample within SANDWICH_REACH pixels on side step (+-1) that is in front of
 // key, EMPTY_KEY where none is (listed holes are passed over); ``next``: the neighbour
 // on that side, loaded already (the pixel itself at the row's end).
@@ -82,9 +123,9 @@ bool step_to(uint key, uint neighbour) {
 bool needs_trace(ivec3 g, uint key) {
     // a hole (holefill.comp leaves it EMPTY_KEY): no reference sample stands for it
     if (key == EMPTY_KEY) return true;
-    // unproven background in a row with nothing else (X_MASK) is what the row shows. (The
-    // links are not read: with --resolve trace the hole fill leaves a link in a hole alone;
-    // not loading it saved 478 -> 417 ms at the seed rig, knot, tools/glsl_ab.py, 5 rounds.)
+    // (the hole fill leaves no unproven sample, X_MASK, in the keys: this guards the attribute
+    // fetch below. The links are not read: with --resolve trace the hole fill leaves a link in
+    // a hole alone; not loading it saved 478 -> 417 ms at the seed rig, knot, tools/glsl_ab.py, 5 rounds.)
     if (key_x(key) == X_MASK) return false;
     int ref = key_ref(key);
     ivec3 a = ivec3(min(int(key_x(key)), ref_size.x - 1), g.y, ref);
@@ -98,6 +139,8 @@ bool needs_trace(ivec3 g, uint key) {
     // a centre on its sample's centre (a view at a reference) shows what that reference
     // rasterized there: exact, nothing to trace
     if (abs(delta) <= SAME_CENTRE) return false;
+    // something no reference had in its frame may lie in front of the sample
+    if (meets_unseen_box(g, za)) return true;
     bool bg = key_depth(key) == DEPTH_MAX;
     uint left = g.x > 0 ? imageLoad(dense_keys, g - ivec3(1, 0, 0)).r : key;
     uint right = g.x + 1 < VIEW_W ? imageLoad(dense_keys, g + ivec3(1, 0, 0)).r : key;

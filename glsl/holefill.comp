@@ -264,15 +264,17 @@ void main() {
             holes_here += 1u;
         }
     }
+#if RESOLVE_MODE != RESOLVE_TRACE
     if (left < 0 && unproven) {
-        // nothing but unproven background in this row: that is all there is to show
+        // nothing but unproven background in this row: that is all the fill has to show.
+        // (With the trace, these pixels are holes like any other unproven one: a row may
+        // hold only what no reference saw, a pole next to the cameras, say.)
         for (int x = 0; x < VIEW_W; ++x) {
             imageStore(dense_keys, ivec3(x, y, v), uvec4(UNPROVEN_KEY));
             imageStore(dense_links, ivec3(x, y, v), uvec4(0u));
         }
         left = VIEW_W - 1;
     }
-#if RESOLVE_MODE != RESOLVE_TRACE
     if (left < VIEW_W - 1) fill_run(y, v, left + 1, VIEW_W, left, -1);
     if (left < 0) atomicAdd(unfilled, uint(VIEW_W));
 #endif

@@ -481,7 +481,7 @@ def test_the_cover_rectangles_change_no_view_and_spare_rays(ctx, small_display, 
     out = {}
     for name in ("cover", "whole"):
         if name == "whole":
-            monkeypatch.setattr(SceneGeometry, "cover_rects", lambda self, cams, frame: None)
+            monkeypatch.setattr(SceneGeometry, "cover_rects", lambda self, cams, frame, boxes=None: None)
         with Renderer(scene, small_display, ctx=ctx, **RIG) as r:
             out[name] = (r.views(0), r.dense_stats())
     np.testing.assert_array_equal(out["cover"][0], out["whole"][0])
@@ -499,9 +499,9 @@ def test_with_trace_the_hole_fill_leaves_links_in_holes_alone(ctx, small_display
     seen = {}
     list_edges = TraceResolve.list_edges
 
-    def spy(self, gbuffers, dense, cams):
+    def spy(self, gbuffers, dense, cams, boxes):
         seen["keys"], seen["links"] = dense.read_keys().copy(), dense.read_links().copy()
-        return list_edges(self, gbuffers, dense, cams)
+        return list_edges(self, gbuffers, dense, cams, boxes)
 
     monkeypatch.setattr(TraceResolve, "list_edges", spy)
     with Renderer(load_scene(SCENES / "deep.toml"), small_display, ctx=ctx, free_space=True, **RIG) as r:
@@ -509,3 +509,47 @@ def test_with_trace_the_hole_fill_leaves_links_in_holes_alone(ctx, small_display
     keys, links = seen["keys"], seen["links"]
     assert (keys == EMPTY_KEY).any() and (links != 0).any()   # holes, some with another reference's sample
     assert not ((links != 0) & (keys != EMPTY_KEY)).any()
+
+
+def test_what_no_reference_had_in_its_frame_is_traced(ctx):
+    """A sphere 3 cm from the eye with the ZPP at 1 m (sweeps.depth_range_scene), at a 20 degree
+    viewing angle: between two references it moves by more than their guard band, so neither has
+    it in its frame, and their samples of the box behind it land where the views between them
+    show the sphere. The box over it (geometry.cover_boxes) is listed for those views
+    (resolve.unseen_boxes), not for the references' own, and the pixels whose ray meets it in
+    front of their sample are traced: every view within 36 dB of ECVIR (19.4 dB in the worst
+    view without; tools/failure_sweeps.py). The shipped knot lists no box at all."""
+    from hrtgl import sweeps
+    from hrtgl.stages.resolve import unseen_boxes
+    with Renderer(sweeps.depth_range_scene(), sweeps.sweep_display(), ctx=ctx, views=16, view_size=(256, 192)) as r:
+        r.set_rig(viewing_angle=20.0)
+        listed = unseen_boxes(r.cams, r.geometry.cover_boxes(r.cams, 0))[:, 0, 0]
+        assert (listed[list(r.rig.ref_views)] == 0).all()
+        assert listed[7] > 0 and listed[8] > 0, listed
+        truth = r.views(0, method="ecvir")
+        views = r.views(0)
+        traced = traced_mask(r)
+    assert psnr_per_view(views, truth).min() > 36.0, psnr_per_view(views, truth)
+    assert traced[7].sum() > 0 and traced[8].sum() > 0
+    with Renderer(load_scene(SCENES / "knot.toml"), sweeps.sweep_display(), ctx=ctx, views=16, view_size=(256, 192)) as r:
+        assert (unseen_boxes(r.cams, r.geometry.cover_boxes(r.cams, 0))[:, 0, 0] == 0).all()
+
+
+@pytest.mark.parametrize("angle", [5.0, 20.0, 120.0, 170.0])
+def test_the_pairs_reach_is_the_farthest_over_the_row(ctx, angle):
+    """resolve.pair_reach takes the least of the pair's larger frame exit at three points
+    of the row (its ends and where the two cross, between columns): as far as over every
+    column, or a little farther (never nearer: a box it leaves out no column's ray needs)."""
+    from hrtgl import sweeps
+    from hrtgl.stages.resolve import frame_exit, pair_reach
+    with Renderer(sweeps.depth_range_scene(), sweeps.sweep_display(), ctx=ctx, views=16, view_size=(256, 192)) as r:
+        r.set_rig(viewing_angle=angle)
+        cams = r.cams
+        d_pair, reach = pair_reach(cams)
+    w = cams.rig.view_size[0]
+    x = np.arange(w, dtype=np.float64)
+    t = np.maximum(frame_exit(x, d_pair[:, :1], w, cams.guard), frame_exit(x, d_pair[:, 1:], w, cams.guard))
+    with np.errstate(divide="ignore"):
+        every = np.where(t > 0.0, cams.rig.zero_parallax / t, np.inf).max(axis=1)
+    assert (reach >= every).all()
+    np.testing.assert_allclose(reach, every, rtol=1e-2)

@@ -96,12 +96,14 @@ class HRT(Method):
             # a panel frame traces only what the panel shows (stages/shown.py)
             dense.trace_list.shown = self.shown_samples() if panel_only and f.shown_only else None
         far_depth = f.geometry.farthest_depth(f.cams, frame) if dense.free_space else None
-        cover = f.geometry.cover_rects(f.cams, frame) if dense.free_space else None
+        # boxes over the scene: the free-space test's cover, and the trace's boxes out of the references' frames
+        boxes = f.geometry.cover_boxes(f.cams, frame) if dense.free_space or f.resolve == "trace" else None
+        cover = f.geometry.cover_rects(f.cams, frame, boxes) if dense.free_space else None
         dense.run(gbuf.target.depth_glo, f.cams, f.timer, far_depth, cover)
         if f.resolve == "trace":
             resolver = self.resolver()
             with f.timer.stage("edges"):
-                resolver.list_edges(gbuf, dense, f.cams)
+                resolver.list_edges(gbuf, dense, f.cams, boxes)
             with f.timer.stage("trace"):
                 resolver.run(gbuf, dense, f.cams, frame)
                 dense.fill_overflow()

@@ -202,17 +202,15 @@ class SceneGeometry:
             best = max(best, float(((pts - cams.position) @ cams.forward).max()))
         return best
 
-    def cover_rects(self, cams, frame: int) -> np.ndarray:
-        """(views, COVER_BOXES, 4) int32: per dense view, rectangles x0, y0, x1, y1 (pixels,
-        inclusive; y up from the bottom row, as the dense arrays) outside which no pixel's
-        ray meets a surface at this frame (project_rects; unused entries are empty).
-        freespace.comp proves the background samples outside them free without a walk.
-        The boxes are a cut through the meshes' cover trees: from their roots, the box
-        whose rectangle in the middle view is largest is replaced by its two children,
-        while there is room (a box that takes the whole view first). A scene of more
-        objects than COVER_BOXES gets each view whole."""
+    def cover_boxes(self, cams, frame: int) -> np.ndarray:
+        """(n, 8, 3) world corners of at most COVER_BOXES boxes that hold every triangle at
+        this frame: a cut through the meshes' cover trees, from their roots, where the box
+        whose rectangle in the middle view is largest is replaced by its two children, while
+        there is room (a box that takes the whole view first). A scene of more objects than
+        COVER_BOXES gets one box per object (its mesh's bounding box, placed)."""
         if len(self.meshes) > COVER_BOXES:
-            return whole_cover(cams.rig.views, cams.rig.view_size)   # more objects than boxes
+            mats = [self.scene.object_matrix(obj, frame) for obj in self.scene.objects]
+            return np.stack([c @ m[:3, :3].T + m[:3, 3] for m, c in zip(mats, self._corners)])
         if self._cover is None:
             self._cover = [cover_tree(mesh) for mesh in self.meshes]
         trees = []
@@ -235,7 +233,18 @@ class SceneGeometry:
                 continue
             for k in kids:
                 heapq.heappush(cut, (-float(areas[t][k]), t, int(k)))
-        chosen = np.concatenate([trees[t][0][[node]] for _, t, node in cut + done])   # (boxes, 8, 3)
+        return np.concatenate([trees[t][0][[node]] for _, t, node in cut + done])   # (boxes, 8, 3)
+
+    def cover_rects(self, cams, frame: int, boxes: np.ndarray | None = None) -> np.ndarray:
+        """(views, COVER_BOXES, 4) int32: per dense view, rectangles x0, y0, x1, y1 (pixels,
+        inclusive; y up from the bottom row, as the dense arrays) outside which no pixel's
+        ray meets a surface at this frame: those of cover_boxes (``boxes``, where the caller
+        has them; project_rects; unused entries are empty). freespace.comp proves the
+        background samples outside them free without a walk. A scene of more objects than
+        COVER_BOXES gets each view whole."""
+        if len(self.meshes) > COVER_BOXES:
+            return whole_cover(cams.rig.views, cams.rig.view_size)   # more objects than boxes
+        chosen = self.cover_boxes(cams, frame) if boxes is None else boxes
         out = np.tile(np.array([1, 1, 0, 0], np.int32), (cams.rig.views, COVER_BOXES, 1))
         out[:, :len(chosen)] = project_rects(cams, range(cams.rig.views), chosen)
         return out

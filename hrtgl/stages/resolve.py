@@ -27,11 +27,14 @@ import math
 
 import numpy as np
 
+from .. import gl
+from ..cameras import bracketing_refs
 from ..rig import MAX_TEXTURE_BYTES, MAX_VIEWS
 from .dense import holefill_groups, same_surface_bins
 from .gbuffer import BYTES_PER_TEXEL
-from .common import (ATTRIBUTE_IMAGE, CRACK_SURFACE, EDGES_OVERS, KEY_IMAGE, LINK_IMAGE, OVERFLOW_DISPATCH_BUFFER, RESOLVE_STEPS, RESOLVE_WG,
-                     SAME_SURFACE, TRACE_LIST_BUFFER, TRACE_LISTINGS, TRACE_OVERFLOW_BUFFER, UNIT_REF_ATTRIBUTES, UNIT_SHOWN,
+from .geometry import project_rects
+from .common import (ATTRIBUTE_IMAGE, COVER_BOXES, CRACK_SURFACE, EDGES_OVERS, KEY_IMAGE, LINK_IMAGE, OVERFLOW_DISPATCH_BUFFER, RESOLVE_STEPS, RESOLVE_WG,
+                     SAME_SURFACE, TRACE_LIST_BUFFER, TRACE_LISTINGS, TRACE_OVERFLOW_BUFFER, UNIT_REF_ATTRIBUTES, UNIT_SHOWN, UNIT_UNSEEN_BOXES,
                      barrier, defines, groups_in_rows, set_camera, set_uniform, storage_block_entries)
 
 LIST_HEADER = 16   # uvec4: workgroups x, y, z of resolve.comp, pixels listed
@@ -48,6 +51,82 @@ EDGES_WG = 64
 SAME_CENTRE = 1e-3  # pixels: a dense pixel's centre this close to its sample's is that sample (edges.comp)
 CREASE_COS = 0.985  # cos 10 degrees: neighbouring reference samples whose normals part more lie across a crease
 SANDWICH_REACH = 4  # pixels either side edges.comp looks for one surface in front of a sample
+UNSEEN_MARGIN = 1e-3  # relative: a box must reach this far in front of a sample (the box of its own surface holds it)
+UNSEEN_STRIDE = 1 + 2 * COVER_BOXES   # texels a view of unseen_boxes: a header, then two a box
+
+
+def frame_exit(x: np.ndarray, d: np.ndarray, w: int, guard: int) -> np.ndarray:
+    """Where pixel centres x + 0.5 of a view leave a reference's frame: the point at view
+    depth z of a pixel's ray lies at column u = x + 0.5 - D + D t of the reference (target
+    pixels; t = d_h / z, D its offset ``d`` from the view in target pixels at t = 1, as
+    glsl/common_freespace.glsl), which holds u in [-guard, w + guard); past this t (nearer)
+    the ray is outside it (inf where D = 0: the view is the reference's). As edges.comp."""
+    d = np.asarray(d, np.float64)
+    safe = np.where(d == 0.0, 1.0, d)
+    return np.where(d == 0.0, np.inf, (np.where(d > 0.0, w + guard, -guard) - (x + 0.5 - d)) / safe)
+
+
+def pair_reach(cams, pairs: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Per dense view: the offsets D (target pixels) of the two references that bracket it
+    ((views, 2); the one twice at the rig's ends) and the farthest view depth at which
+    some pixel's ray is out of both their frames ((views,); inf where a ray is out of them
+    everywhere): where the larger of the pair's frame_exit, each linear in x, is least,
+    at an end of the row or where the two cross. ``pairs``: cameras.bracketing_refs."""
+    rig = cams.rig
+    w = rig.view_size[0]
+    refs = np.asarray(rig.ref_views)
+    pairs = bracketing_refs(rig.views, refs) if pairs is None else pairs
+    second = np.where(pairs[:, 1] >= 0, pairs[:, 1], pairs[:, 0])
+    px_per_unit = w / cams.zpp_width
+    d_pair = np.stack([(cams.offsets - cams.offsets[refs[pairs[:, 0]]]) * px_per_unit,
+                       (cams.offsets - cams.offsets[refs[second]]) * px_per_unit], axis=1)
+
+    def exit_at(x):
+        return np.maximum(frame_exit(x, d_pair[:, 0], w, cams.guard), frame_exit(x, d_pair[:, 1], w, cams.guard))
+
+    ta0, tb0 = frame_exit(0.0, d_pair[:, 0], w, cams.guard), frame_exit(0.0, d_pair[:, 1], w, cams.guard)
+    ta1, tb1 = frame_exit(w - 1.0, d_pair[:, 0], w, cams.guard), frame_exit(w - 1.0, d_pair[:, 1], w, cams.guard)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cross = np.clip(np.nan_to_num((tb0 - ta0) / ((ta1 - ta0) - (tb1 - tb0)) * (w - 1.0), nan=0.0), 0.0, w - 1.0)
+        t_least = np.minimum(np.minimum(exit_at(0.0), exit_at(w - 1.0)), exit_at(cross))
+        return d_pair, np.where(t_least > 0.0, rig.zero_parallax / t_least, np.inf)
+
+
+def unseen_boxes(cams, boxes: np.ndarray, pairs: np.ndarray | None = None) -> np.ndarray:
+    """(views, UNSEEN_STRIDE, 4) float32 for edges.comp: per dense view, the boxes over the
+    scene (``boxes``: (n, 8, 3) world corners, geometry.cover_boxes) that some pixel's ray
+    may meet where neither reference that brackets the view has that stretch of the ray in
+    its frame (nearer than the depth where it leaves the second of the pair's frames:
+    frame_exit). What lies there, no reference saw: a sphere beside the cameras that the
+    views between two references see and the references do not, or a pole in rows where they
+    see nothing. Texel 0: (boxes listed, the pair's offsets D in target pixels); then each
+    box's low and high corners (the nearest first; past COVER_BOXES the farther ones merged
+    into one). A view at a reference lists none (its pixels show what it rasterized).
+    ``pairs``: cameras.bracketing_refs of the rig, where the caller has them."""
+    rig = cams.rig
+    out = np.zeros((rig.views, UNSEEN_STRIDE, 4), np.float32)
+    d_pair, reach = pair_reach(cams, pairs)
+    near = ((boxes - cams.position) @ cams.forward).min(axis=1)   # view depth: the views share one orientation
+    candidate = (near[None, :] < reach[:, None]) & (reach[:, None] > cams.camera.near)
+    listed = np.flatnonzero(candidate.any(axis=1))
+    if listed.size == 0:
+        return out   # (the shipped scenes: nothing that near)
+    lo, hi = boxes.min(axis=1), boxes.max(axis=1)
+    rects = project_rects(cams, listed, boxes)
+    for v, r in zip(listed, rects):
+        pick = np.flatnonzero(candidate[v] & (r[:, 0] <= r[:, 2]) & (r[:, 1] <= r[:, 3]))   # and in the view at all
+        if pick.size == 0:
+            continue
+        pick = pick[np.argsort(near[pick], kind="stable")]
+        box_lo, box_hi = lo[pick], hi[pick]
+        if len(pick) > COVER_BOXES:   # the farther ones as one box over them
+            box_lo = np.vstack([box_lo[:COVER_BOXES - 1], box_lo[COVER_BOXES - 1:].min(axis=0)])
+            box_hi = np.vstack([box_hi[:COVER_BOXES - 1], box_hi[COVER_BOXES - 1:].max(axis=0)])
+        n = len(box_lo)
+        out[v, 0] = (n, d_pair[v, 0], d_pair[v, 1], 0.0)
+        out[v, 1:1 + 2 * n:2, :3] = box_lo
+        out[v, 2:2 + 2 * n:2, :3] = box_hi
+    return out
 
 
 def trace_list_capacity(ctx) -> int:
@@ -159,7 +238,12 @@ class TraceResolve:
         edges = dict(N_REFS=refs, WG_X=EDGES_WG, VIEW_W=w, VIEW_H=h, SAME_CENTRE=SAME_CENTRE,
                      SANDWICH_REACH=SANDWICH_REACH, SAME_SURFACE_BINS=same_surface_bins(layout, near, far, SAME_SURFACE),
                      CRACK_SURFACE_BINS=same_surface_bins(layout, near, far, CRACK_SURFACE),
+                     UNSEEN_STRIDE=UNSEEN_STRIDE, UNSEEN_MARGIN=float(UNSEEN_MARGIN),
                      **layout.defines(), **trace_list.defines())
+        # the boxes each view's rays may meet out of the bracketing pair's frames (unseen_boxes)
+        self.pairs = bracketing_refs(cams.rig.views, cams.rig.ref_views)
+        self.unseen = ctx.buffer(reserve=UNSEEN_STRIDE * 16 * cams.rig.views)
+        self.unseen_texture = gl.BufferTexture(self.unseen, gl.GL_RGBA32F)
         # over every dense pixel (Renderer.views), and over the shown list (a panel frame)
         self.edges = programs.compute("edges.comp", defines(**edges))
         self.edges_shown = programs.compute("edges.comp", defines(**dict(edges, EDGES_OVER=EDGES_OVERS["shown"])))
@@ -168,10 +252,12 @@ class TraceResolve:
         # edges.comp's test between neighbouring reference pixels, made once per reference pixel
         self.refedges = programs.compute("refedges.comp", defines(N_REFS=refs, WG_X=EDGES_WG, CREASE_COS=CREASE_COS))
 
-    def list_edges(self, gbuffers, dense, cams) -> None:
-        """edges.comp: list the holes the hole fill left empty and the silhouette pixels;
-        where the dense stage's trace list takes only shown pixels, over the shown list,
-        and there it flags the shown list's surface blocks too (stages/shown.py)."""
+    def list_edges(self, gbuffers, dense, cams, boxes: np.ndarray) -> None:
+        """edges.comp: list the holes the hole fill left empty, the silhouette pixels, and
+        those whose ray may meet one of ``boxes`` (geometry.cover_boxes) out of the
+        bracketing references' frames (unseen_boxes); where the dense stage's trace list
+        takes only shown pixels, over the shown list, and there it flags the shown list's
+        surface blocks too (stages/shown.py)."""
         w, h = cams.rig.view_size
         shown = dense.trace_list.shown
         prog = self.edges if shown is None else self.edges_shown
@@ -184,6 +270,8 @@ class TraceResolve:
         set_uniform(prog, "px_per_unit", float(w / cams.zpp_width))
         set_uniform(prog, "ref_attributes", UNIT_REF_ATTRIBUTES)
         gbuffers.attributes.use(UNIT_REF_ATTRIBUTES)
+        self.unseen.write(unseen_boxes(cams, boxes, self.pairs).tobytes())
+        self.unseen_texture.use(UNIT_UNSEEN_BOXES)
         dense.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
         trace_list = dense.trace_list
         trace_list.bind(prog)
@@ -242,4 +330,6 @@ class TraceResolve:
             self.programs.put(self.edges)
             self.programs.put(self.edges_shown)
             self.programs.put(self.refedges)
+            self.unseen_texture.release()
+            self.unseen.release()
             self.prog = None
