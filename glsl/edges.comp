@@ -65,16 +65,22 @@ float frame_exit(float x, float D) {
 }
 
 // Might the ray of pixel g, in front of its sample at view depth z_sample, meet something
-// where neither bracketing reference had it in its frame? (A box of unseen_boxes that the
-// ray's stretch from the near plane to there, or to UNSEEN_MARGIN in front of the sample,
-// meets.) Such a sample may be hidden by what no reference saw: a sphere beside the
+// no reference vouches for? For a surface sample, where neither bracketing reference had
+// that stretch of the ray in its frame (in the other's frame, what hides the sample would
+// show there: the pair would disagree); for a background one (bg), where the nearer one had
+// not: the free-space test proves the stretch nearer than all that reference sees in the row
+// free without a walk, which holds inside its frame only (the other reference may see that
+// stretch only from behind: the side of a pole beside the cameras). (A box of unseen_boxes
+// that the ray's stretch from the near plane to there, or to UNSEEN_MARGIN in front of the
+// sample, meets.) Such a sample may be hidden by what no reference saw: a sphere beside the
 // cameras, a pole in rows where the references see nothing at all.
-bool meets_unseen_box(ivec3 g, float z_sample) {
+bool meets_unseen_box(ivec3 g, float z_sample, bool bg) {
     int base = g.z * UNSEEN_STRIDE;
     vec4 head = texelFetch(unseen_boxes, base);
     int count = int(head.x);
     if (count == 0) return false;
-    float t_pair = max(frame_exit(float(g.x), head.y), frame_exit(float(g.x), head.z));
+    float t_near = frame_exit(float(g.x), head.y);
+    float t_pair = bg ? t_near : max(t_near, frame_exit(float(g.x), head.z));
     float z_end = min(t_pair > 0.0 ? zero_parallax / t_pair : 3.0e38, z_sample * (1.0 - UNSEEN_MARGIN));
     if (z_end <= near_plane) return false;
     vec3 o = view_eye(g.z);
@@ -140,8 +146,8 @@ bool needs_trace(ivec3 g, uint key) {
     // rasterized there: exact, nothing to trace
     if (abs(delta) <= SAME_CENTRE) return false;
     // something no reference had in its frame may lie in front of the sample
-    if (meets_unseen_box(g, za)) return true;
     bool bg = key_depth(key) == DEPTH_MAX;
+    if (meets_unseen_box(g, za, bg)) return true;
     uint left = g.x > 0 ? imageLoad(dense_keys, g - ivec3(1, 0, 0)).r : key;
     uint right = g.x + 1 < VIEW_W ? imageLoad(dense_keys, g + ivec3(1, 0, 0)).r : key;
     // EMPTY_KEY (a listed hole) counts as a surface; UNPROVEN_KEY as background

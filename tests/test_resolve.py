@@ -545,7 +545,7 @@ def test_the_pairs_reach_is_the_farthest_over_the_row(ctx, angle):
     with Renderer(sweeps.depth_range_scene(), sweeps.sweep_display(), ctx=ctx, views=16, view_size=(256, 192)) as r:
         r.set_rig(viewing_angle=angle)
         cams = r.cams
-        d_pair, reach = pair_reach(cams)
+        d_pair, reach, reach_near = pair_reach(cams)
     w = cams.rig.view_size[0]
     x = np.arange(w, dtype=np.float64)
     t = np.maximum(frame_exit(x, d_pair[:, :1], w, cams.guard), frame_exit(x, d_pair[:, 1:], w, cams.guard))
@@ -553,3 +553,7 @@ def test_the_pairs_reach_is_the_farthest_over_the_row(ctx, angle):
         every = np.where(t > 0.0, cams.rig.zero_parallax / t, np.inf).max(axis=1)
     assert (reach >= every).all()
     np.testing.assert_allclose(reach, every, rtol=1e-2)
+    with np.errstate(divide="ignore"):
+        t = frame_exit(x, d_pair[:, :1], w, cams.guard)
+        np.testing.assert_allclose(reach_near, np.where(t > 0.0, cams.rig.zero_parallax / t, np.inf).max(axis=1), rtol=1e-9)
+    assert (reach_near >= reach).all()

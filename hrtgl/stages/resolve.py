@@ -66,12 +66,17 @@ def frame_exit(x: np.ndarray, d: np.ndarray, w: int, guard: int) -> np.ndarray:
     return np.where(d == 0.0, np.inf, (np.where(d > 0.0, w + guard, -guard) - (x + 0.5 - d)) / safe)
 
 
-def pair_reach(cams, pairs: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def pair_reach(cams, pairs: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per dense view: the offsets D (target pixels) of the two references that bracket it
-    ((views, 2); the one twice at the rig's ends) and the farthest view depth at which
-    some pixel's ray is out of both their frames ((views,); inf where a ray is out of them
-    everywhere): where the larger of the pair's frame_exit, each linear in x, is least,
-    at an end of the row or where the two cross. ``pairs``: cameras.bracketing_refs."""
+    ((views, 2), nearer first; the one twice at the rig's ends), the farthest view depth at
+    which some pixel's ray is out of both their frames, and that at which it is out of the
+    nearer one's ((views,) each; inf where a ray is out of them everywhere). The first bounds
+    what a surface sample may hide (in the other reference's frame, what hides it would show:
+    the pair disagree), the second what a background sample may (the free-space test proves
+    the stretch of a ray nearer than all the nearer reference sees in the row free without a
+    walk, which holds inside its frame only). Where the larger of the pair's frame_exit, each
+    linear in x, is least: at an end of the row or where the two cross.
+    ``pairs``: cameras.bracketing_refs."""
     rig = cams.rig
     w = rig.view_size[0]
     refs = np.asarray(rig.ref_views)
@@ -88,24 +93,28 @@ def pair_reach(cams, pairs: np.ndarray | None = None) -> tuple[np.ndarray, np.nd
     ta1, tb1 = frame_exit(w - 1.0, d_pair[:, 0], w, cams.guard), frame_exit(w - 1.0, d_pair[:, 1], w, cams.guard)
     with np.errstate(divide="ignore", invalid="ignore"):
         cross = np.clip(np.nan_to_num((tb0 - ta0) / ((ta1 - ta0) - (tb1 - tb0)) * (w - 1.0), nan=0.0), 0.0, w - 1.0)
-        t_least = np.minimum(np.minimum(exit_at(0.0), exit_at(w - 1.0)), exit_at(cross))
-        return d_pair, np.where(t_least > 0.0, rig.zero_parallax / t_least, np.inf)
+        t_pair = np.minimum(np.minimum(exit_at(0.0), exit_at(w - 1.0)), exit_at(cross))
+        t_near = np.minimum(ta0, ta1)   # (linear in x: least at an end)
+        return (d_pair, np.where(t_pair > 0.0, rig.zero_parallax / t_pair, np.inf),
+                np.where(t_near > 0.0, rig.zero_parallax / t_near, np.inf))
 
 
 def unseen_boxes(cams, boxes: np.ndarray, pairs: np.ndarray | None = None) -> np.ndarray:
     """(views, UNSEEN_STRIDE, 4) float32 for edges.comp: per dense view, the boxes over the
     scene (``boxes``: (n, 8, 3) world corners, geometry.cover_boxes) that some pixel's ray
-    may meet where neither reference that brackets the view has that stretch of the ray in
-    its frame (nearer than the depth where it leaves the second of the pair's frames:
-    frame_exit). What lies there, no reference saw: a sphere beside the cameras that the
-    views between two references see and the references do not, or a pole in rows where they
-    see nothing. Texel 0: (boxes listed, the pair's offsets D in target pixels); then each
+    may meet in front of its sample where no reference vouches for that stretch of the ray:
+    for a surface sample, where neither reference that brackets the view has it in its frame
+    (nearer than the depth where it leaves the second of the pair's frames: frame_exit), for
+    a background sample where the nearer one has not (pair_reach). What lies there, no
+    reference saw: a sphere beside the cameras that the views between two references see and
+    the references do not, a pole in rows where they see nothing, or the side of a pole
+    beside the cameras that the other reference sees from behind. Texel 0: (boxes listed, the pair's offsets D in target pixels); then each
     box's low and high corners (the nearest first; past COVER_BOXES the farther ones merged
     into one). A view at a reference lists none (its pixels show what it rasterized).
     ``pairs``: cameras.bracketing_refs of the rig, where the caller has them."""
     rig = cams.rig
     out = np.zeros((rig.views, UNSEEN_STRIDE, 4), np.float32)
-    d_pair, reach = pair_reach(cams, pairs)
+    d_pair, _, reach = pair_reach(cams, pairs)   # (the nearer one's reach: the farther of the two)
     near = ((boxes - cams.position) @ cams.forward).min(axis=1)   # view depth: the views share one orientation
     candidate = (near[None, :] < reach[:, None]) & (reach[:, None] > cams.camera.near)
     listed = np.flatnonzero(candidate.any(axis=1))
