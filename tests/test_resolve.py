@@ -535,6 +535,21 @@ def test_what_no_reference_had_in_its_frame_is_traced(ctx):
         assert (unseen_boxes(r.cams, r.geometry.cover_boxes(r.cams, 0))[:, 0, 0] == 0).all()
 
 
+@pytest.mark.parametrize("angle, views", [(150.0, range(16)), (120.0, [8])])
+def test_a_pole_beside_the_cameras_is_traced_where_no_reference_vouches(ctx, angle, views):
+    """deep.toml's pole beside the cameras, at wide viewing angles: the references see
+    nothing in some rows (150 degrees), or one sees the pole from behind while the other has
+    it outside its frame, so that the background beside its side that faces the target passes
+    the free-space test with the nearer reference alone (120 degrees, view 8). Traced, those
+    views are within 36 dB of ECVIR (before: 24.9 dB in views 7 and 8 at 150 degrees, 23.4 in
+    view 8 at 120; view 7 there still shows the wall beside the pole: reliability.md)."""
+    from hrtgl import sweeps
+    with Renderer(load_scene(SCENES / "deep.toml"), sweeps.sweep_display(), ctx=ctx, views=16, view_size=(256, 192)) as r:
+        r.set_rig(viewing_angle=angle)
+        p = psnr_per_view(r.views(0), r.views(0, method="ecvir"))
+    assert p[list(views)].min() > 36.0, p
+
+
 @pytest.mark.parametrize("angle", [5.0, 20.0, 120.0, 170.0])
 def test_the_pairs_reach_is_the_farthest_over_the_row(ctx, angle):
     """resolve.pair_reach takes the least of the pair's larger frame exit at three points
