@@ -48,11 +48,12 @@ float sample_z(uvec4 s, out bool drawn) {
     return drawn ? z : far_plane;
 }
 
+#if UNSEEN_TEST
 // Boxes over the scene that some ray of a view may meet where neither reference that
 // brackets it has that stretch of the ray in its frame (stages/resolve.py unseen_boxes):
 // per view UNSEEN_STRIDE texels, the first (boxes listed, the pair's offsets D in target
-// pixels), then each box's low and high world corners. Usually none: the test below is
-// then one texel fetch a pixel.
+// pixels), then each box's low and high world corners (only in the variant built for the
+// frames where some view lists one: UNSEEN_TEST).
 layout(binding = UNIT_UNSEEN_BOXES) uniform samplerBuffer unseen_boxes;   // (moderngl sets no samplerBuffer uniform)
 
 // Past which t = d_h / z (nearer) pixel x's ray leaves the frame of the reference at offset
@@ -94,6 +95,7 @@ bool meets_unseen_box(ivec3 g, float z_sample, bool bg) {
     }
     return false;
 }
+#endif
 
 // The nearest sample within SANDWICH_REACH pixels on side step (+-1) that is in front of
 // key, EMPTY_KEY where none is (listed holes are passed over); ``next``: the neighbour
@@ -145,9 +147,12 @@ bool needs_trace(ivec3 g, uint key) {
     // a centre on its sample's centre (a view at a reference) shows what that reference
     // rasterized there: exact, nothing to trace
     if (abs(delta) <= SAME_CENTRE) return false;
-    // something no reference had in its frame may lie in front of the sample
     bool bg = key_depth(key) == DEPTH_MAX;
+#if UNSEEN_TEST
+    // something no reference had in its frame may lie in front of the sample (compiled in only
+    // for the frames where some view lists a box: stages/resolve.py edges_program)
     if (meets_unseen_box(g, za, bg)) return true;
+#endif
     uint left = g.x > 0 ? imageLoad(dense_keys, g - ivec3(1, 0, 0)).r : key;
     uint right = g.x + 1 < VIEW_W ? imageLoad(dense_keys, g + ivec3(1, 0, 0)).r : key;
     // EMPTY_KEY (a listed hole) counts as a surface; UNPROVEN_KEY as background

@@ -253,13 +253,29 @@ class TraceResolve:
         self.pairs = bracketing_refs(cams.rig.views, cams.rig.ref_views)
         self.unseen = ctx.buffer(reserve=UNSEEN_STRIDE * 16 * cams.rig.views)
         self.unseen_texture = gl.BufferTexture(self.unseen, gl.GL_RGBA32F)
-        # over every dense pixel (Renderer.views), and over the shown list (a panel frame)
-        self.edges = programs.compute("edges.comp", defines(**edges))
-        self.edges_shown = programs.compute("edges.comp", defines(**dict(edges, EDGES_OVER=EDGES_OVERS["shown"])))
-        for prog in (self.prog, self.edges, self.edges_shown):
-            set_uniform(prog, "ref_view", np.asarray(cams.rig.ref_views, dtype=np.int32))
+        self.ref_views = np.asarray(cams.rig.ref_views, dtype=np.int32)
+        set_uniform(self.prog, "ref_view", self.ref_views)
+        # over every dense pixel (Renderer.views), and over the shown list (a panel frame);
+        # with unseen_boxes' test only in frames that list a box (edges_program)
+        self.edges_defines = edges
+        self.edges_progs = {}
+        for shown in (False, True):
+            self.edges_program(shown, False)
         # edges.comp's test between neighbouring reference pixels, made once per reference pixel
         self.refedges = programs.compute("refedges.comp", defines(N_REFS=refs, WG_X=EDGES_WG, CREASE_COS=CREASE_COS))
+
+    def edges_program(self, shown: bool, unseen: bool):
+        """edges.comp over the shown list or over every dense pixel, with the test of
+        unseen_boxes or without: llvmpipe runs a branch's code in every lane whatever the
+        condition, and the test that found nothing to do cost the knot's listing 606-631 ->
+        874-1232 ms at the seed rig (alternating processes, 3 each, 2 frames each)."""
+        key = (shown, unseen)
+        if key not in self.edges_progs:
+            extra = dict(EDGES_OVER=EDGES_OVERS["shown"]) if shown else {}
+            prog = self.programs.compute("edges.comp", defines(**dict(self.edges_defines, UNSEEN_TEST=int(unseen), **extra)))
+            set_uniform(prog, "ref_view", self.ref_views)
+            self.edges_progs[key] = prog
+        return self.edges_progs[key]
 
     def list_edges(self, gbuffers, dense, cams, boxes: np.ndarray) -> None:
         """edges.comp: list the holes the hole fill left empty, the silhouette pixels, and
@@ -269,7 +285,8 @@ class TraceResolve:
         surface blocks too (stages/shown.py)."""
         w, h = cams.rig.view_size
         shown = dense.trace_list.shown
-        prog = self.edges if shown is None else self.edges_shown
+        unseen = unseen_boxes(cams, boxes, self.pairs)
+        prog = self.edges_program(shown is not None, bool(unseen[:, 0, 0].any()))
         rw, rh = cams.ref_size
         gbuffers.attributes.bind_to_image(ATTRIBUTE_IMAGE, read=True, write=True)
         set_uniform(self.refedges, "ref_size", (int(rw), int(rh)))
@@ -279,7 +296,7 @@ class TraceResolve:
         set_uniform(prog, "px_per_unit", float(w / cams.zpp_width))
         set_uniform(prog, "ref_attributes", UNIT_REF_ATTRIBUTES)
         gbuffers.attributes.use(UNIT_REF_ATTRIBUTES)
-        self.unseen.write(unseen_boxes(cams, boxes, self.pairs).tobytes())
+        self.unseen.write(unseen.tobytes())
         self.unseen_texture.use(UNIT_UNSEEN_BOXES)
         dense.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
         trace_list = dense.trace_list
@@ -336,8 +353,8 @@ class TraceResolve:
             self.programs.put(self.size_prog)
             self.programs.put(self.overflow_prog)
             self.programs.put(self.cut_prog)
-            self.programs.put(self.edges)
-            self.programs.put(self.edges_shown)
+            for prog in self.edges_progs.values():
+                self.programs.put(prog)
             self.programs.put(self.refedges)
             self.unseen_texture.release()
             self.unseen.release()
