@@ -108,10 +108,11 @@ def unseen_boxes(cams, boxes: np.ndarray, pairs: np.ndarray | None = None) -> np
     a background sample where the nearer one has not (pair_reach). What lies there, no
     reference saw: a sphere beside the cameras that the views between two references see and
     the references do not, a pole in rows where they see nothing, or the side of a pole
-    beside the cameras that the other reference sees from behind. Texel 0: (boxes listed, the pair's offsets D in target pixels); then each
-    box's low and high corners (the nearest first; past COVER_BOXES the farther ones merged
-    into one). A view at a reference lists none (its pixels show what it rasterized).
-    ``pairs``: cameras.bracketing_refs of the rig, where the caller has them."""
+    beside the cameras that the other reference sees from behind. Texel 0: (boxes listed,
+    the pair's offsets D in target pixels); then each box's low and high corners (the
+    nearest first; past COVER_BOXES the farther ones merged into one). A view at a
+    reference lists none (its pixels show what it rasterized). ``pairs``:
+    cameras.bracketing_refs of the rig, where the caller has them."""
     rig = cams.rig
     out = np.zeros((rig.views, UNSEEN_STRIDE, 4), np.float32)
     d_pair, _, reach = pair_reach(cams, pairs)   # (the nearer one's reach: the farther of the two)
@@ -286,7 +287,8 @@ class TraceResolve:
         w, h = cams.rig.view_size
         shown = dense.trace_list.shown
         unseen = unseen_boxes(cams, boxes, self.pairs)
-        prog = self.edges_program(shown is not None, bool(unseen[:, 0, 0].any()))
+        test_unseen = bool(unseen[:, 0, 0].any())
+        prog = self.edges_program(shown is not None, test_unseen)
         rw, rh = cams.ref_size
         gbuffers.attributes.bind_to_image(ATTRIBUTE_IMAGE, read=True, write=True)
         set_uniform(self.refedges, "ref_size", (int(rw), int(rh)))
@@ -296,8 +298,9 @@ class TraceResolve:
         set_uniform(prog, "px_per_unit", float(w / cams.zpp_width))
         set_uniform(prog, "ref_attributes", UNIT_REF_ATTRIBUTES)
         gbuffers.attributes.use(UNIT_REF_ATTRIBUTES)
-        self.unseen.write(unseen.tobytes())
-        self.unseen_texture.use(UNIT_UNSEEN_BOXES)
+        if test_unseen:   # (the program without the test reads no box)
+            self.unseen.write(unseen.tobytes())
+            self.unseen_texture.use(UNIT_UNSEEN_BOXES)
         dense.keys.bind_to_image(KEY_IMAGE, read=True, write=True)
         trace_list = dense.trace_list
         trace_list.bind(prog)
