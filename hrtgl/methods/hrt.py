@@ -67,7 +67,7 @@ class HRT(Method):
         f = self.inputs
         bvh = BRT(f).scene_bvh()   # the scene's BVHs, built once, shared with BRT
         dense = self.dense("trace")
-        key = (f.rig.refs, f.rig.ref_views, f.rig.view_size, f.layout, dense.trace_list.capacity)
+        key = (f.rig.views, f.rig.refs, f.rig.ref_views, f.rig.view_size, f.layout, dense.trace_list.capacity)   # (views: unseen_boxes)
         return f.stages.get("resolve", key,
                             lambda: TraceResolve(f.ctx, f.programs, bvh, f.layout, f.cams, dense.trace_list))
 
