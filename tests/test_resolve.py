@@ -542,7 +542,7 @@ def test_a_pole_beside_the_cameras_is_traced_where_no_reference_vouches(ctx, ang
     it outside its frame, so that the background beside its side that faces the target passes
     the free-space test with the nearer reference alone (120 degrees, view 8). Traced, those
     views are within 36 dB of ECVIR (before: 24.9 dB in views 7 and 8 at 150 degrees, 23.4 in
-    view 8 at 120; view 7 there still shows the wall beside the pole: reliability.md)."""
+    view 8 at 120; view 7 there is still off in a column beside the pole: reliability.md)."""
     from hrtgl import sweeps
     with Renderer(load_scene(SCENES / "deep.toml"), sweeps.sweep_display(), ctx=ctx, views=16, view_size=(256, 192)) as r:
         r.set_rig(viewing_angle=angle)
