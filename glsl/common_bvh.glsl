@@ -45,7 +45,7 @@ vec4 normal_at(int i) { return normals[i]; }
 #endif
 layout(std430, binding = BRT_GROUP_BUFFER) readonly buffer Groups { Group groups[]; };
 
-const float MISS = 3.0e38;   // box_entry of a box the ray misses
+#include "common_ray_box.glsl"
 
 
 struct Hit {
@@ -56,18 +56,7 @@ struct Hit {
     bool front;   // the ray sees the side a rasterizer calls front-facing
 };
 
-// Entry distance of the ray into a box, or a miss (> t_far).
-float box_entry(vec3 lo, vec3 hi, vec3 o, vec3 inv, float t_near, float t_far) {
-    vec3 t0 = (lo - o) * inv;
-    vec3 t1 = (hi - o) * inv;
-    vec3 tmin = min(t0, t1);
-    vec3 tmax = max(t0, t1);
-    float tn = max(max(tmin.x, tmin.y), max(tmin.z, t_near));
-    float tf = min(min(tmax.x, tmax.y), min(tmax.z, t_far));
-    return tn <= tf ? tn : MISS;
-}
-
-// ... into the box of a node (its two texels, node_lo and node_hi).
+// Entry distance of the ray into the box of a node (its two texels, node_lo and node_hi): box_entry.
 float node_entry(uvec4 lo, uvec4 hi, vec3 o, vec3 inv, float t_near, float t_far) {
     return box_entry(uintBitsToFloat(lo.xyz), uintBitsToFloat(hi.xyz), o, inv, t_near, t_far);
 }
@@ -249,8 +238,7 @@ void trace_group(int group, vec3 o_world, vec3 d_world, inout Hit hit) {
     vec3 o = (m * vec4(o_world, 1.0)).xyz;
     vec3 d = mat3(m) * d_world;
     bool mirrored = groups[group].info.y != 0;
-    vec3 dd = mix(d, vec3(1e-20), lessThan(abs(d), vec3(1e-20)));   // no 0 * inf in the slab test
-    vec3 inv = 1.0 / dd;
+    vec3 inv = ray_inverse(d);
     int node = groups[group].info.x;
     uvec4 root_lo = node_lo(node), root_hi = node_hi(node);
     if (node_entry(root_lo, root_hi, o, inv, near_plane, hit.t) == MISS) return;

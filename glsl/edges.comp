@@ -49,6 +49,8 @@ float sample_z(uvec4 s, out bool drawn) {
 }
 
 #if UNSEEN_TEST
+#include "common_ray_box.glsl"
+
 // Boxes over the scene that some ray of a view may meet where neither reference that
 // brackets it has that stretch of the ray in its frame (stages/resolve.py unseen_boxes):
 // per view UNSEEN_STRIDE texels, the first (boxes listed, the pair's offsets D in target
@@ -86,12 +88,10 @@ bool meets_unseen_box(ivec3 g, float z_sample, bool bg) {
     if (z_end <= near_plane) return false;
     vec3 o = view_eye(g.z);
     vec3 d = view_point(vec3(0.0), g.z, vec2(g.xy) + 0.5, vec2(VIEW_W, VIEW_H), 1.0);   // t: the view depth
-    vec3 inv = 1.0 / mix(d, vec3(1e-20), lessThan(abs(d), vec3(1e-20)));
+    vec3 inv = ray_inverse(d);
     for (int k = 0; k < count; ++k) {
-        vec3 t0 = (texelFetch(unseen_boxes, base + 1 + 2 * k).xyz - o) * inv;
-        vec3 t1 = (texelFetch(unseen_boxes, base + 2 + 2 * k).xyz - o) * inv;
-        vec3 tmin = min(t0, t1), tmax = max(t0, t1);
-        if (max(max(tmin.x, tmin.y), max(tmin.z, near_plane)) <= min(min(tmax.x, tmax.y), min(tmax.z, z_end))) return true;
+        vec3 lo = texelFetch(unseen_boxes, base + 1 + 2 * k).xyz, hi = texelFetch(unseen_boxes, base + 2 + 2 * k).xyz;
+        if (box_entry(lo, hi, o, inv, near_plane, z_end) != MISS) return true;
     }
     return false;
 }

@@ -75,6 +75,11 @@ def box_corners(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return np.where(sel[None], hi[:, None], lo[:, None])
 
 
+def place(points: np.ndarray, m: np.ndarray) -> np.ndarray:
+    """Points (..., 3) through the 4x4 model matrix ``m``."""
+    return points @ m[:3, :3].T + m[:3, 3]
+
+
 def project_rects(cams, views, corners: np.ndarray) -> np.ndarray:
     """(len(views), n, 4) int32 inclusive pixel rectangles x0, y0, x1, y1 (y up from the
     bottom row) holding every pixel whose centre's ray meets one of the boxes (n, 8, 3
@@ -115,7 +120,7 @@ class SceneGeometry:
         for mesh in self.meshes:
             lo, hi = mesh.positions.min(0).astype(np.float64), mesh.positions.max(0).astype(np.float64)
             self._corners.append(box_corners(lo[None], hi[None])[0])
-        self._cover = None   # cover_tree of each mesh, made by the first cover_rects
+        self._cover = None   # cover_tree of each mesh, made by the first cover_boxes
         self._buffers = []
         for mesh in self.meshes:
             interleaved = np.hstack([mesh.positions, mesh.normals]).astype(np.float32)
@@ -182,8 +187,7 @@ class SceneGeometry:
         best = np.inf
         tt = self.scene.turntable
         for obj, corners in zip(self.scene.objects, self._corners):
-            m = obj.model_matrix()
-            pts = corners @ m[:3, :3].T + m[:3, 3]
+            pts = place(corners, obj.model_matrix())
             if tt is not None and obj.animated:
                 c = np.asarray(tt.center, dtype=np.float64)
                 depth = (c - cams.position) @ cams.forward - np.linalg.norm(pts - c, axis=1).max()
@@ -197,8 +201,7 @@ class SceneGeometry:
         object's bounding box through its matrix; the views share one forward axis)."""
         best = 0.0
         for obj, corners in zip(self.scene.objects, self._corners):
-            m = self.scene.object_matrix(obj, frame)
-            pts = corners @ m[:3, :3].T + m[:3, 3]
+            pts = place(corners, self.scene.object_matrix(obj, frame))
             best = max(best, float(((pts - cams.position) @ cams.forward).max()))
         return best
 
@@ -209,14 +212,12 @@ class SceneGeometry:
         there is room (a box that takes the whole view first). A scene of more objects than
         COVER_BOXES gets one box per object (its mesh's bounding box, placed)."""
         if len(self.meshes) > COVER_BOXES:
-            mats = [self.scene.object_matrix(obj, frame) for obj in self.scene.objects]
-            return np.stack([c @ m[:3, :3].T + m[:3, 3] for m, c in zip(mats, self._corners)])
+            return np.stack([place(c, self.scene.object_matrix(obj, frame)) for obj, c in zip(self.scene.objects, self._corners)])
         if self._cover is None:
             self._cover = [cover_tree(mesh) for mesh in self.meshes]
         trees = []
         for obj, (lo, hi, children) in zip(self.scene.objects, self._cover):
-            m = self.scene.object_matrix(obj, frame)
-            trees.append((box_corners(lo, hi) @ m[:3, :3].T + m[:3, 3], children))
+            trees.append((place(box_corners(lo, hi), self.scene.object_matrix(obj, frame)), children))
         middle = [cams.rig.views // 2]
         areas = []
         for corners, _ in trees:
