@@ -1,4 +1,6 @@
-// Free-space test for background samples (stage 2b, freespace.comp).
+// Free-space test for background samples (stage 2b, freespace.comp), and for the other
+// reference's fills of the nearer one's disocclusions over the stretch of the ray in front
+// of them (VERIFY_FILLS: the same walk from that stretch's far end).
 // A background sample ("nothing drawn", moved as if infinitely far) only says that its
 // reference's ray met nothing. The target pixel's own ray may still meet a surface that
 // no reference saw (a disocclusion): the floor seen through a ring, say. The background
@@ -66,7 +68,9 @@ bool ray_free_in(int r0, int v, int x, int y, inout float t_from, inout float t_
     float u_inf = float(x) + 0.5 - D;
     if (abs(D) < 1e-6) {
         int c = int(floor(u_inf + g));
-        if (c >= 0 && c < ref_size.x) return ref_z(r0, c, y) >= FREE_INF;
+        // (the stretch from t_from on: nothing nearer than its far end, as the walk's margin asks)
+        if (c >= 0 && c < ref_size.x) return t_from <= 0.0 ? ref_z(r0, c, y) >= FREE_INF
+                                                            : ref_z(r0, c, y) >= zero_parallax / t_from * (1.0 + FREE_MARGIN);
     }
     int base = (r0 * VIEW_H + y) * BOUNDS_STRIDE;
     float z_lo = bounds_at(base);                              // nearer than this: free in r0
@@ -123,10 +127,11 @@ bool ray_free_in(int r0, int v, int x, int y, inout float t_from, inout float t_
     return false;                                           // (a ray longer than the loop allows)
 }
 
-// Do the references that bracket view v see every point of pixel (x, y)'s ray free? (One
-// call site in a loop: llvmpipe runs every inlined copy in every lane.)
-bool background_seen(int v, int x, int y) {
-    float t_from = 0.0, t_to = FREE_INF;
+// Do the references that bracket view v see every point of pixel (x, y)'s ray with t >=
+// t_start free (0: the whole ray, for a background sample)? (One call site in a loop:
+// llvmpipe runs every inlined copy in every lane.)
+bool ray_seen_from(int v, int x, int y, float t_start) {
+    float t_from = t_start, t_to = FREE_INF;
     for (int k = 0; k < FREE_SPACE_RANKS; ++k) {
         if (ray_free_in(int(ref_of_rank[v * N_REFS + k]), v, x, y, t_from, t_to)) return true;
     }

@@ -5,6 +5,11 @@
 // pixel's whole ray free, the sample is withdrawn: the nearest one's becomes UNPROVEN_KEY
 // (holefill.comp treats it as a hole, and shows it only in a row with nothing else), the
 // other references' becomes empty (0 in the complemented link image, reproject.comp).
+// With VERIFY_FILLS (--resolve trace; stages/dense.py), so does the other bracketing
+// reference's surface sample where the nearer one left the pixel empty (it fills the
+// nearer one's disocclusion), tested over the stretch of the ray in front of it: the target
+// may see there what neither reference saw (the knot at 170 degrees: a part of the tube in
+// front of what the other reference saw behind it); the pixel is then traced.
 // In four steps, so that the test runs only where it can fail (llvmpipe runs every
 // instruction of a pass in every lane, so an early return saves nothing: the test over
 // every pixel cost the knot 1.2 s at the seed rig, though 27 M of the 32 M rays it
@@ -89,6 +94,14 @@ uniform float far_depth;           // no surface is farther (hrtgl/stages/geomet
 
 #include "common_freespace.glsl"
 
+// The other bracketing reference's surface sample fills the pixel, which the nearer one
+// left empty (its disocclusion): with VERIFY_FILLS, tested like a background sample over
+// the stretch of the ray in front of it (below).
+bool fills_other(uint key, uint ranked) {
+    return VERIFY_FILLS != 0 && key == EMPTY_KEY && ranked != EMPTY_KEY && ranked_rank(ranked) == 1u
+        && ranked_depth(ranked) != DEPTH_MAX;
+}
+
 #if FREE_SPACE_STEP == FREE_SPACE_ROWS
 void main() {
     uint row = list_invocation();
@@ -115,10 +128,11 @@ void main() {
     free_cover[row] = uvec4(first) | (uvec4(last + 1) << 16u);   // (VIEW_W <= 16384: rig.py MAX_TEXTURE_SIDE)
 }
 #elif FREE_SPACE_STEP == FREE_SPACE_MARK
-bool has_background(ivec3 g) {
+bool has_background(ivec3 g) {   // (or a fill to verify)
     uint key = imageLoad(dense_keys, g).r;
     uint ranked = ~imageLoad(dense_links, g).r;   // complemented (reproject.comp)
-    return (key != EMPTY_KEY && key_depth(key) == DEPTH_MAX) || (ranked != EMPTY_KEY && ranked_depth(ranked) == DEPTH_MAX);
+    return (key != EMPTY_KEY && key_depth(key) == DEPTH_MAX) || (ranked != EMPTY_KEY && ranked_depth(ranked) == DEPTH_MAX)
+        || fills_other(key, ranked);
 }
 
 void main() {
@@ -167,13 +181,23 @@ void main() {
     uint ranked = ~imageLoad(dense_links, g).r;   // complemented (reproject.comp)
     bool bg_key = key != EMPTY_KEY && key_depth(key) == DEPTH_MAX;
     bool bg_other = ranked != EMPTY_KEY && ranked_depth(ranked) == DEPTH_MAX;
-    if (!(bg_key || bg_other)) return;
+    bool verify_fill = fills_other(key, ranked);
+    if (!(bg_key || bg_other || verify_fill)) return;
 #if FREE_SPACE_STEP == FREE_SPACE_ALL
     if ((span_bits(free_cover[g.z * VIEW_H + g.y], g.x) & 1u) == 0u) return;   // as FREE_SPACE_MARK
 #endif
-    if (background_seen(g.z, g.x, g.y)) return;
+    // a background sample: the whole ray (from t = 0, infinitely far); a fill: the stretch in
+    // front of it, from VERIFY_FILL_MARGIN nearer than its depth on (what the other reference
+    // sees there is its own surface, which must not count as hiding the ray)
+    float t_start = 0.0;
+    if (verify_fill) {
+        float z_fill = ref_z(int(ref_of_rank[g.z * N_REFS + 1]), min(int(key_x(ranked)), ref_size.x - 1), g.y);
+        t_start = zero_parallax / z_fill * (1.0 + VERIFY_FILL_MARGIN);
+    }
+    if (ray_seen_from(g.z, g.x, g.y, t_start)) return;
     if (bg_key) imageStore(dense_keys, g, uvec4(UNPROVEN_KEY));
-    if (bg_other) imageStore(dense_links, g, uvec4(0u));
+    // (a fill withdrawn leaves the pixel a hole: holefill.comp leaves it for the trace)
+    if (bg_other || verify_fill) imageStore(dense_links, g, uvec4(0u));
 }
 #endif
 #endif

@@ -50,7 +50,8 @@ def test_too_many_bits_is_an_error():
 
 
 def background_seen_model(z, cams, rig):
-    """numpy twin of glsl/common_freespace.glsl background_seen (float32 like the GPU):
+    """numpy twin of glsl/common_freespace.glsl ray_seen_from for a background sample
+    (t_start 0; float32 like the GPU):
     do the references that bracket the view (the FREE_SPACE_RANKS nearest) see every point
     of target pixel (x, y)'s ray free, the nearer one from the ray's far end, the next from
     the first column the one before could not see on?"""

@@ -550,6 +550,32 @@ def test_a_pole_beside_the_cameras_is_traced_where_no_reference_vouches(ctx, ang
     assert p[list(views)].min() > 36.0, p
 
 
+def test_the_other_references_fills_are_verified(ctx, monkeypatch):
+    """The knot at 170 degrees: between references 5 and 10, view 8 shows in patches inside
+    the knot a surface that reference 5 saw behind a part of the tube, where reference 10 (the
+    nearer) saw nothing: neither saw that part of the tube, which the target sees. The other
+    reference's fills of the nearer one's disocclusions are verified over the stretch of the
+    ray in front of them (stages/dense.py VERIFY_FILLS), and those the pair cannot prove
+    are traced: views 6-9 from 30.8 / 26.0 / 25.3 / 27.1 dB to 46.9 / 36.4 / 47.5 / 52.4
+    (measured), with more pixels traced."""
+    from hrtgl import sweeps
+    from hrtgl.stages import dense as dense_stage
+    scene = load_scene(SCENES / "knot.toml")
+    psnr, traced = {}, {}
+    for verify in (False, True):
+        monkeypatch.setattr(dense_stage, "VERIFY_FILLS", verify)
+        with Renderer(scene, sweeps.sweep_display(), ctx=ctx, views=16, view_size=(256, 192)) as r:
+            r.set_rig(viewing_angle=170.0)
+            if not psnr:
+                truth = r.views(0, method="ecvir")
+            psnr[verify] = psnr_per_view(r.views(0), truth)
+            traced[verify] = r.dense_stats()["traced"]
+    assert psnr[False][8] < 30.0, psnr[False]
+    assert psnr[True][6:10].min() > 35.0, psnr[True]
+    assert (psnr[True] >= psnr[False] - 0.05).all(), (psnr[False], psnr[True])
+    assert traced[True] > traced[False]
+
+
 @pytest.mark.parametrize("angle", [5.0, 20.0, 120.0, 170.0])
 def test_the_pairs_reach_is_the_farthest_over_the_row(ctx, angle):
     """resolve.pair_reach takes the least of the pair's larger frame exit at three points

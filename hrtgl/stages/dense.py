@@ -32,6 +32,12 @@ EMPTYROWS_WG = 32      # invocations of 32 pixels each: a 1024-pixel row per wor
 FREE_OCTET = 8        # pixels of an octet (freespace.comp's list entry): one llvmpipe batch on 256-bit vectors
 FREE_TEST_OCTETS = 4  # octets a workgroup of freespace.comp's test
 FARWARP_WG = 16       # a workgroup per listed row: few invocations, each over several blocks
+# With the free-space test and the trace: the other bracketing reference's surface samples
+# that fill the nearer one's disocclusions are verified like background samples, over the
+# stretch of the ray in front of them (freespace.comp fills_other); those the pair cannot
+# prove are traced. The failure sweeps (16 views of 256x192): the knot at 170 degrees
+# 32.04 -> 38.95 dB pooled, deep at 30 degrees 60.22 -> 66.92; no configuration worse.
+VERIFY_FILLS = True
 
 
 @dataclass(frozen=True)
@@ -108,7 +114,8 @@ class DenseViews:
         may serve a dense view: 1 the nearer bracketing one only, 2 the bracketing pair, more
         also the farther ones, for the pixels the pair leaves without a sample; default all
         of them (with ``trace_list``, two at most: see self.far). ``free_space``: run the free-space test of background samples
-        (depthbounds.comp, freespace.comp) before the hole fill. ``trace_list``: a
+        (depthbounds.comp, freespace.comp) before the hole fill, and with ``trace_list`` of the
+        other reference's fills too (VERIFY_FILLS). ``trace_list``: a
         stages.resolve.TraceList, for --resolve trace: the hole fill leaves the holes
         empty for edges.comp to list there (past its capacity, fill_overflow fills them)."""
         self.ctx = ctx
@@ -173,7 +180,8 @@ class DenseViews:
             self.free_capacity = min(self.views * h * row_octets, free_octet_capacity(ctx))
             free = dict(extra, WG_X=HOLEFILL_WG, FREE_SPACE_RANKS=min(self.refs, FREE_SPACE_RANKS),
                         FREE_OCTET_CAPACITY=self.free_capacity, WG_ALL=HOLEFILL_WG, FREE_OCTET=FREE_OCTET,
-                        ROW_OCTETS=row_octets, GROUP_OCTETS=FREE_TEST_OCTETS, COVER_BOXES=COVER_BOXES)
+                        ROW_OCTETS=row_octets, GROUP_OCTETS=FREE_TEST_OCTETS, COVER_BOXES=COVER_BOXES,
+                        VERIFY_FILLS=int(VERIFY_FILLS and trace_list is not None))   # (the row fill keeps its fills)
             self.freerows = programs.compute("freespace.comp", defines(**dict(free, FREE_SPACE_STEP=FREE_SPACE_STEPS["rows"])))
             self.freemark = programs.compute("freespace.comp", defines(**dict(free, WG_X=EMPTYROWS_WG, FREE_SPACE_STEP=FREE_SPACE_STEPS["mark"])))
             self.freesize = programs.compute("freespace.comp", defines(**dict(free, WG_X=1, FREE_SPACE_STEP=FREE_SPACE_STEPS["size"])))
