@@ -475,8 +475,11 @@ params = {{ radius = 0.06, subdivisions = 1 }}
 def test_the_cover_rectangles_change_no_view_and_spare_rays(ctx, small_display, monkeypatch):
     """Background proven by the cover rectangles is background the walk would have proven
     or the trace found: deep's views are bit-identical with each view wholly covered (the
-    walk everywhere), and fewer pixels are traced."""
+    walk everywhere), and fewer pixels are traced. (Background alone: the other reference's
+    fills, verified where the cover holds them, add the same rays to both.)"""
+    from hrtgl.stages import dense as dense_stage
     from hrtgl.stages.geometry import SceneGeometry
+    monkeypatch.setattr(dense_stage, "VERIFY_FILLS", False)
     scene = load_scene(SCENES / "deep.toml")
     out = {}
     for name in ("cover", "whole"):
