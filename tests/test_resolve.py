@@ -236,13 +236,13 @@ def test_list_dispatches_split_into_rows_give_the_same_frame(ctx, small_display,
 
 def test_past_the_trace_capacity_holes_take_a_neighbours_sample(ctx, small_display, monkeypatch):
     """A trace list held to 80,000 entries (in one attribute layer of 98 K), on the deep
-    scene at 16 views and 2 references, which lists 94 K of its 786 K pixels: the listed
+    scene at 16 views and 2 references, which lists 117 K of its 786 K pixels: the listed
     pixels of the first dense rows (v * H + y) that fit are traced, every one of them, so
     those rows are what they are with no limit, whatever the order of the listing's
     atomics; past them the holes take the sample of a neighbour in the row (the nearer,
     or the farther across a depth step: holefill.comp HOLEFILL_OVERFLOW), so no dense pixel
     is left empty, and the views lie between the row fill's and the full trace's
-    (measured: 33.3, 67.1, 73.1 dB). Two renderers give
+    (measured at 12f70bd: 33.3, 59.4, 73.2 dB). Two renderers give
     the same views. The overflow pass is sized on the GPU (no count read back), here in
     rows of at most 5 workgroups (MAX_GROUPS: its 48 take 10)."""
     import hrtgl.methods.hrt as hrt
