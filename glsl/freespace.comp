@@ -19,7 +19,7 @@
 //   rectangles that reach the row (outside them no ray meets a box over the scene's
 //   triangles: stages/geometry.py cover_rects) into four spans;
 // FREE_SPACE_STEP == FREE_SPACE_MARK: one invocation per 32 pixels of a row (one mask
-//   word, as emptyrows.comp) marks those with a background sample outside the first
+//   word, as emptyrows.comp) marks those with a background sample (or a fill to verify) outside the first
 //   spans and inside the cover's, and lists each run of 8 of them (an octet) where any
 //   is (the list's count cleared to 0 before);
 // FREE_SPACE_STEP == FREE_SPACE_SIZE: one invocation writes the next step's indirect
@@ -128,7 +128,7 @@ void main() {
     free_cover[row] = uvec4(first) | (uvec4(last + 1) << 16u);   // (VIEW_W <= 16384: rig.py MAX_TEXTURE_SIDE)
 }
 #elif FREE_SPACE_STEP == FREE_SPACE_MARK
-bool has_background(ivec3 g) {   // (or a fill to verify)
+bool needs_test(ivec3 g) {   // a background sample, or a fill to verify
     uint key = imageLoad(dense_keys, g).r;
     uint ranked = ~imageLoad(dense_links, g).r;   // complemented (reproject.comp)
     return (key != EMPTY_KEY && key_depth(key) == DEPTH_MAX) || (ranked != EMPTY_KEY && ranked_depth(ranked) == DEPTH_MAX)
@@ -149,7 +149,7 @@ void main() {
     uint covered = span_bits(free_cover[row], x0);   // the others: no box meets their rays
     for (int k = 0; k < 3; ++k) {
         for (int x = from[k]; x < to[k]; ++x) {
-            if ((covered & (1u << uint(x - x0))) != 0u && has_background(ivec3(x, g.y, g.z))) bits |= 1u << uint(x - x0);
+            if ((covered & (1u << uint(x - x0))) != 0u && needs_test(ivec3(x, g.y, g.z))) bits |= 1u << uint(x - x0);
         }
     }
     if (bits == 0u) return;
