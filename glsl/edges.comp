@@ -63,7 +63,7 @@ layout(binding = UNIT_UNSEEN_BOXES) uniform samplerBuffer unseen_boxes;   // (mo
 // (common_freespace.glsl's u; stages/resolve.py frame_exit).
 float frame_exit(float x, float D) {
     float u_inf = x + 0.5 - D;
-    if (D == 0.0) return 3.0e38;
+    if (D == 0.0) return FREE_INF;   // (the view is the reference's: the ray never leaves its frame)
     return ((D > 0.0 ? float(VIEW_W + ref_guard) : -float(ref_guard)) - u_inf) / D;
 }
 
@@ -84,7 +84,7 @@ bool meets_unseen_box(ivec3 g, float z_sample, bool bg) {
     if (count == 0) return false;
     float t_near = frame_exit(float(g.x), head.y);
     float t_pair = bg ? t_near : max(t_near, frame_exit(float(g.x), head.z));
-    float z_end = min(t_pair > 0.0 ? zero_parallax / t_pair : 3.0e38, z_sample * (1.0 - UNSEEN_MARGIN));
+    float z_end = min(t_pair > 0.0 ? zero_parallax / t_pair : FREE_INF, z_sample * (1.0 - UNSEEN_MARGIN));
     if (z_end <= near_plane) return false;
     vec3 o = view_eye(g.z);
     vec3 d = view_point(vec3(0.0), g.z, vec2(g.xy) + 0.5, vec2(VIEW_W, VIEW_H), 1.0);   // t: the view depth
