@@ -579,6 +579,31 @@ def test_the_other_references_fills_are_verified(ctx, monkeypatch):
     assert traced[True] > traced[False]
 
 
+def test_background_on_a_pixel_centre_beside_a_silhouette_is_traced(ctx):
+    """The knot at 30 degrees (16 views of 256x192, the failure sweeps' rig): the background
+    moves exactly 12 pixels from view to view, so every background sample lands on a target
+    pixel's centre. That is no reason to trust it beside a silhouette (edges.comp): the target's
+    ray and the reference's meet only at infinity, and the target's may cross a sliver of the
+    tube that the reference's passed beside, as the rasterizer shows. Listed like any other
+    background beside a surface, they are traced: every new view within 60 dB of ECVIR (before:
+    47.3-62.5 dB, a few pixels per view shown as background where ECVIR shows the tube, up to
+    159 levels off), none shown as background where ECVIR shows a surface."""
+    from hrtgl import sweeps
+    scene = load_scene(SCENES / "knot.toml")
+    with Renderer(scene, sweeps.sweep_display(), ctx=ctx, views=16, view_size=(256, 192)) as r:
+        r.set_rig(viewing_angle=30.0)
+        shift = r.rig.spacing * r.rig.view_size[0] / r.cams.zpp_width   # the background's, per view
+        assert abs(shift - round(shift)) < 1e-6, shift
+        truth = r.views(0, method="ecvir")
+        views = r.views(0)
+        refs = list(r.rig.ref_views)
+    new = np.setdiff1d(np.arange(16), refs)
+    p = psnr_per_view(views, truth)
+    assert p[new].min() > 60.0, p
+    off = np.abs(views.astype(int) - truth.astype(int)).max(axis=-1) > 16
+    assert not (off & background_mask(views, scene) & ~background_mask(truth, scene)).any()
+
+
 @pytest.mark.parametrize("angle", [5.0, 20.0, 120.0, 170.0])
 def test_the_pairs_reach_is_the_farthest_over_the_row(ctx, angle):
     """resolve.pair_reach takes the least of the pair's larger frame exit at three points
