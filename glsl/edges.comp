@@ -142,17 +142,19 @@ bool needs_trace(ivec3 g, uint key) {
     float za = sample_z(sa, a_drawn);
     // where this pixel's centre lies in A's row (nothing drawn moves as if infinitely far)
     float factor = a_drawn ? parallax(za) * px_per_unit : px_per_unit;
-    float shift = (view_offset(g.z) - view_offset(ref_view[ref])) * factor;
+    float offset = view_offset(g.z) - view_offset(ref_view[ref]);   // 0: the reference's own camera
+    float shift = offset * factor;
     float delta = (float(g.x) + 0.5 - shift) - (float(a.x - ref_guard) + 0.5);
     bool bg = key_depth(key) == DEPTH_MAX;
     // a centre on its sample's centre shows what that reference rasterized there: exact,
     // nothing to trace, for a surface sample (the target's ray meets the reference's at the
-    // surface point) or in the reference's own view. Not for a background sample elsewhere:
+    // surface point) or from the reference's own camera (its own view, or any view at a zero
+    // viewing angle: the same ray). Not for a background sample elsewhere:
     // the two rays meet only at infinity, and the target's may still cross a sliver at a
     // silhouette that the reference's passed beside (the knot at 30 degrees, 16 views of
     // 256x192, where the background moves a whole number of pixels from view to view: a few
     // such pixels in every new view, shown as background, 47-57 dB)
-    if (abs(delta) <= SAME_CENTRE && (!bg || ref_view[ref] == g.z)) return false;
+    if (abs(delta) <= SAME_CENTRE && (!bg || offset == 0.0)) return false;
 #if UNSEEN_TEST
     // something no reference had in its frame may lie in front of the sample (compiled in only
     // for the frames where some view lists a box: stages/resolve.py edges_program)

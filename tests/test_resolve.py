@@ -604,6 +604,20 @@ def test_background_on_a_pixel_centre_beside_a_silhouette_is_traced(ctx):
     assert not (off & background_mask(views, scene) & ~background_mask(truth, scene)).any()
 
 
+def test_a_zero_viewing_angle_traces_nothing(ctx):
+    """At a viewing angle of 0 every view has the references' camera: each target pixel's ray
+    is a reference pixel's own, so each sample, background too, is what the reference
+    rasterized there and nothing is traced (before the centre test spared background from
+    the reference's camera rather than its view alone: 4,728 pixels traced on the knot)."""
+    from hrtgl import sweeps
+    with Renderer(load_scene(SCENES / "knot.toml"), sweeps.sweep_display(), ctx=ctx, views=16, view_size=(256, 192)) as r:
+        r.set_rig(viewing_angle=0.0)
+        views = r.views(0)
+        stats = r.dense_stats()
+    assert stats["traced"] == 0, stats
+    assert (views == views[r.rig.ref_views[0]]).all()   # every view the references' picture
+
+
 @pytest.mark.parametrize("angle", [5.0, 20.0, 120.0, 170.0])
 def test_the_pairs_reach_is_the_farthest_over_the_row(ctx, angle):
     """resolve.pair_reach takes the least of the pair's larger frame exit at three points
