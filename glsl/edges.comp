@@ -153,7 +153,7 @@ bool needs_trace(ivec3 g, uint key) {
     // the two rays meet only at infinity, and the target's may still cross a sliver at a
     // silhouette that the reference's passed beside (the knot at 30 degrees, 16 views of
     // 256x192, where the background moves a whole number of pixels from view to view: a few
-    // such pixels in every new view, shown as background, 47-57 dB)
+    // such pixels in every new view, shown as background, 47-63 dB)
     if (abs(delta) <= SAME_CENTRE && (!bg || offset == 0.0)) return false;
 #if UNSEEN_TEST
     // something no reference had in its frame may lie in front of the sample (compiled in only

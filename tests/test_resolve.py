@@ -585,7 +585,7 @@ def test_background_on_a_pixel_centre_beside_a_silhouette_is_traced(ctx):
     pixel's centre. That is no reason to trust it beside a silhouette (edges.comp): the target's
     ray and the reference's meet only at infinity, and the target's may cross a sliver of the
     tube that the reference's passed beside, as the rasterizer shows. Listed like any other
-    background beside a surface, they are traced: every new view within 60 dB of ECVIR (before:
+    background beside a surface, they are traced: every new view above 60 dB against ECVIR (before:
     47.3-62.5 dB, a few pixels per view shown as background where ECVIR shows the tube, up to
     159 levels off), none shown as background where ECVIR shows a surface."""
     from hrtgl import sweeps
@@ -614,8 +614,9 @@ def test_a_zero_viewing_angle_traces_nothing(ctx):
         r.set_rig(viewing_angle=0.0)
         views = r.views(0)
         stats = r.dense_stats()
+        ref = r.rig.ref_views[0]
     assert stats["traced"] == 0, stats
-    assert (views == views[r.rig.ref_views[0]]).all()   # every view the references' picture
+    assert (views == views[ref]).all()   # every view the references' picture
 
 
 @pytest.mark.parametrize("angle", [5.0, 20.0, 120.0, 170.0])
