@@ -94,12 +94,22 @@ uniform float far_depth;           // no surface is farther (hrtgl/stages/geomet
 
 #include "common_freespace.glsl"
 
+// What the test looks at in a dense pixel: its key (the nearest reference's sample) and
+// its complemented link (`ranked`, the other references' nearest sample; reproject.comp).
+bool background_key(uint key) { return key != EMPTY_KEY && key_depth(key) == DEPTH_MAX; }
+bool background_other(uint ranked) { return ranked != EMPTY_KEY && ranked_depth(ranked) == DEPTH_MAX; }
+
 // The other bracketing reference's surface sample fills the pixel, which the nearer one
 // left empty (its disocclusion): with VERIFY_FILLS, tested like a background sample over
 // the stretch of the ray in front of it (below).
 bool fills_other(uint key, uint ranked) {
     return VERIFY_FILLS != 0 && key == EMPTY_KEY && ranked != EMPTY_KEY && ranked_rank(ranked) == 1u
         && ranked_depth(ranked) != DEPTH_MAX;
+}
+
+// A background sample, or a fill to verify: the pixels the test runs on.
+bool needs_test(uint key, uint ranked) {
+    return background_key(key) || background_other(ranked) || fills_other(key, ranked);
 }
 
 #if FREE_SPACE_STEP == FREE_SPACE_ROWS
@@ -128,13 +138,6 @@ void main() {
     free_cover[row] = uvec4(first) | (uvec4(last + 1) << 16u);   // (VIEW_W <= 16384: rig.py MAX_TEXTURE_SIDE)
 }
 #elif FREE_SPACE_STEP == FREE_SPACE_MARK
-bool needs_test(ivec3 g) {   // a background sample, or a fill to verify
-    uint key = imageLoad(dense_keys, g).r;
-    uint ranked = ~imageLoad(dense_links, g).r;   // complemented (reproject.comp)
-    return (key != EMPTY_KEY && key_depth(key) == DEPTH_MAX) || (ranked != EMPTY_KEY && ranked_depth(ranked) == DEPTH_MAX)
-        || fills_other(key, ranked);
-}
-
 void main() {
     ivec3 g = ivec3(gl_GlobalInvocationID);
     if (g.x >= MASK_WORDS) return;
@@ -149,7 +152,9 @@ void main() {
     uint covered = span_bits(free_cover[row], x0);   // the others: no box meets their rays
     for (int k = 0; k < 3; ++k) {
         for (int x = from[k]; x < to[k]; ++x) {
-            if ((covered & (1u << uint(x - x0))) != 0u && needs_test(ivec3(x, g.y, g.z))) bits |= 1u << uint(x - x0);
+            ivec3 p = ivec3(x, g.y, g.z);
+            if ((covered & (1u << uint(x - x0))) != 0u && needs_test(imageLoad(dense_keys, p).r, ~imageLoad(dense_links, p).r))
+                bits |= 1u << uint(x - x0);
         }
     }
     if (bits == 0u) return;
@@ -179,25 +184,23 @@ void main() {
 #endif
     uint key = imageLoad(dense_keys, g).r;
     uint ranked = ~imageLoad(dense_links, g).r;   // complemented (reproject.comp)
-    bool bg_key = key != EMPTY_KEY && key_depth(key) == DEPTH_MAX;
-    bool bg_other = ranked != EMPTY_KEY && ranked_depth(ranked) == DEPTH_MAX;
-    bool verify_fill = fills_other(key, ranked);
-    if (!(bg_key || bg_other || verify_fill)) return;
+    if (!needs_test(key, ranked)) return;
 #if FREE_SPACE_STEP == FREE_SPACE_ALL
     if ((span_bits(free_cover[g.z * VIEW_H + g.y], g.x) & 1u) == 0u) return;   // as FREE_SPACE_MARK
 #endif
     // a background sample: the whole ray (from t = 0, infinitely far); a fill: the stretch in
     // front of it, from VERIFY_FILL_MARGIN nearer than its depth on (what the other reference
     // sees there is its own surface, which must not count as hiding the ray)
+    bool verify_fill = fills_other(key, ranked);
     float t_start = 0.0;
     if (verify_fill) {
         float z_fill = ref_z(int(ref_of_rank[g.z * N_REFS + 1]), min(int(key_x(ranked)), ref_size.x - 1), g.y);
         t_start = zero_parallax / z_fill * (1.0 + VERIFY_FILL_MARGIN);
     }
     if (ray_seen_from(g.z, g.x, g.y, t_start)) return;
-    if (bg_key) imageStore(dense_keys, g, uvec4(UNPROVEN_KEY));
+    if (background_key(key)) imageStore(dense_keys, g, uvec4(UNPROVEN_KEY));
     // (a fill withdrawn leaves the pixel a hole: holefill.comp leaves it for the trace)
-    if (bg_other || verify_fill) imageStore(dense_links, g, uvec4(0u));
+    if (background_other(ranked) || verify_fill) imageStore(dense_links, g, uvec4(0u));
 }
 #endif
 #endif
