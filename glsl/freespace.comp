@@ -9,7 +9,9 @@
 // reference's surface sample where the nearer one left the pixel empty (it fills the
 // nearer one's disocclusion), tested over the stretch of the ray in front of it: the target
 // may see there what neither reference saw (the knot at 170 degrees: a part of the tube in
-// front of what the other reference saw behind it); the pixel is then traced.
+// front of what the other reference saw behind it); the pixel is then traced. With
+// WALK_SURFACES, in the views far from their nearer reference (walks_surfaces), so does
+// that reference's own surface sample: withdrawn, the pixel is a hole, which is traced.
 // In four steps, so that the test runs only where it can fail (llvmpipe runs every
 // instruction of a pass in every lane, so an early return saves nothing: the test over
 // every pixel cost the knot 1.2 s at the seed rig, though 27 M of the 32 M rays it
@@ -107,9 +109,22 @@ bool fills_other(uint key, uint ranked) {
         && ranked_depth(ranked) != DEPTH_MAX;
 }
 
-// A background sample, or a fill to verify: the pixels the test runs on.
-bool needs_test(uint key, uint ranked) {
-    return background_key(key) || background_other(ranked) || fills_other(key, ranked);
+// With WALK_SURFACES (--resolve trace; stages/dense.py), in a view that lies more than
+// SURFACE_WALK_SLOPE d_h from its nearer reference, so is that reference's own surface
+// sample (the key), over the stretch of the ray in front of it: with so wide a baseline
+// the target sees there what neither reference saw, where it warps that sample unseen
+// (the knot at 170 degrees, 16 views of 256x192: the tube's near side in front of its far
+// side). In nearer views that buys next to nothing, for a walk a surface pixel.
+bool walks_surfaces(int v) {
+    return WALK_SURFACES != 0
+        && abs(view_offset(v) - view_offset(ref_view[ref_of_rank[v * N_REFS]])) > SURFACE_WALK_SLOPE * zero_parallax;
+}
+bool surface_walk(uint key, bool walk) { return walk && key != EMPTY_KEY && key_depth(key) != DEPTH_MAX; }
+
+// A background sample, a fill to verify, or a surface sample to walk (walk: walks_surfaces of
+// the pixel's view): the pixels the test runs on.
+bool needs_test(uint key, uint ranked, bool walk) {
+    return background_key(key) || background_other(ranked) || fills_other(key, ranked) || surface_walk(key, walk);
 }
 
 #if FREE_SPACE_STEP == FREE_SPACE_ROWS
@@ -150,10 +165,11 @@ void main() {
     ivec3 to = ivec3(min(x1, s.x), x1, min(min(x1, s.w), s.y + 1));
     uint bits = 0u;
     uint covered = span_bits(free_cover[row], x0);   // the others: no box meets their rays
+    bool walk = walks_surfaces(g.z);
     for (int k = 0; k < 3; ++k) {
         for (int x = from[k]; x < to[k]; ++x) {
             ivec3 p = ivec3(x, g.y, g.z);
-            if ((covered & (1u << uint(x - x0))) != 0u && needs_test(imageLoad(dense_keys, p).r, ~imageLoad(dense_links, p).r))
+            if ((covered & (1u << uint(x - x0))) != 0u && needs_test(imageLoad(dense_keys, p).r, ~imageLoad(dense_links, p).r, walk))
                 bits |= 1u << uint(x - x0);
         }
     }
@@ -184,20 +200,33 @@ void main() {
 #endif
     uint key = imageLoad(dense_keys, g).r;
     uint ranked = ~imageLoad(dense_links, g).r;   // complemented (reproject.comp)
-    if (!needs_test(key, ranked)) return;
+    bool walk = walks_surfaces(g.z);
+    if (!needs_test(key, ranked, walk)) return;
 #if FREE_SPACE_STEP == FREE_SPACE_ALL
     if ((span_bits(free_cover[g.z * VIEW_H + g.y], g.x) & 1u) == 0u) return;   // as FREE_SPACE_MARK
 #endif
     // a background sample: the whole ray (from t = 0, infinitely far); a fill: the stretch in
     // front of it, from VERIFY_FILL_MARGIN nearer than its depth on (what the other reference
-    // sees there is its own surface, which must not count as hiding the ray)
+    // sees there is its own surface, which must not count as hiding the ray); a walked
+    // surface sample: likewise, from SURFACE_WALK_MARGIN nearer on
     bool verify_fill = fills_other(key, ranked);
+    bool verify_surface = surface_walk(key, walk);
     float t_start = 0.0;
     if (verify_fill) {
         float z_fill = ref_z(int(ref_of_rank[g.z * N_REFS + 1]), min(int(key_x(ranked)), ref_size.x - 1), g.y);
         t_start = zero_parallax / z_fill * (1.0 + VERIFY_FILL_MARGIN);
     }
+    if (verify_surface) {
+        float z_key = ref_z(key_ref(key), min(int(key_x(key)), ref_size.x - 1), g.y);
+        t_start = zero_parallax / z_key * (1.0 + SURFACE_WALK_MARGIN);
+    }
     if (ray_seen_from(g.z, g.x, g.y, t_start)) return;
+    if (verify_surface) {
+        // withdrawn, with whatever the other references left: a hole, which the trace resolves
+        imageStore(dense_keys, g, uvec4(EMPTY_KEY));
+        imageStore(dense_links, g, uvec4(0u));
+        return;
+    }
     if (background_key(key)) imageStore(dense_keys, g, uvec4(UNPROVEN_KEY));
     // (a fill withdrawn leaves the pixel a hole: holefill.comp leaves it for the trace)
     if (background_other(ranked) || verify_fill) imageStore(dense_links, g, uvec4(0u));

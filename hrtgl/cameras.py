@@ -154,6 +154,12 @@ class CameraArray:
         """(N, M) uint32: for target view v, the rank of reference r (see reference_ranks)."""
         return reference_ranks(self.rig.views, self.rig.ref_views)
 
+    def nearer_reference_baselines(self) -> np.ndarray:
+        """(N,) float64: each view's distance from the nearer reference of its pair (rank 0),
+        over d_h (the tangent of the angle between them, seen from the ZPP's centre)."""
+        nearer = np.asarray(self.rig.ref_views)[np.argmin(self.reference_ranks(), axis=1)]
+        return np.abs(self.offsets - self.offsets[nearer]) / self.rig.zero_parallax
+
 
 def bracketing_refs(views: int, ref_views) -> np.ndarray:
     """(N, 2) int: for each view, the indices of the references that bracket it, nearer first

@@ -143,3 +143,21 @@ def test_rig_checked_once_against_camera_and_lens(ctx, knot, small_display, monk
         assert calls == {"near": 2, "lens": 1}   # made (near unknown: > 0), then met with the camera
         r.set_camera(knot.camera)                 # the same near plane and display: nothing again
         assert calls == {"near": 2, "lens": 1}
+
+
+def test_nearer_reference_baselines():
+    """Each view's distance from the nearer reference of its pair, over d_h: 0 at a reference,
+    k spacings k views away. The seed's rig (100 views, 50 degrees, 4 references) stays
+    under the slope past which the free-space test walks surface samples (stages/common.py
+    SURFACE_WALK_SLOPE), so it compiles that walk out; the sweeps' 170 degrees do not."""
+    from hrtgl.stages.common import SURFACE_WALK_SLOPE
+    r = rig(16, angle=170.0, refs=4)
+    cams = CameraArray(CAM, r)
+    b = cams.nearer_reference_baselines()
+    step = r.spacing / r.zero_parallax
+    refs = list(r.ref_views)
+    assert refs == [0, 5, 10, 15]
+    assert np.allclose(b, [step * min(abs(v - x) for x in refs) for v in range(16)])
+    assert (b[refs] == 0).all() and b.max() > SURFACE_WALK_SLOPE
+    seed = rig(100, angle=50.0, refs=4)
+    assert 0.1 < CameraArray(CAM, seed).nearer_reference_baselines().max() < SURFACE_WALK_SLOPE

@@ -579,6 +579,33 @@ def test_the_other_references_fills_are_verified(ctx, monkeypatch):
     assert traced[True] > traced[False]
 
 
+def test_far_views_walk_the_nearer_references_surface_samples(ctx, monkeypatch):
+    """The knot at 170 degrees: in the views two from their nearer reference, that reference
+    saw the far side of the tube where the target sees its near side in front of it, which
+    neither reference of the pair saw. Walked over the stretch of the ray in front of them
+    (stages/dense.py WALK_SURFACES), those samples are withdrawn and traced: views 3 / 7 / 11
+    / 12 from 37.8 / 36.4 / 33.6 / 29.9 dB to 55.2 / 55.3 / 51.7 / 51.0 (measured), no view
+    worse, more pixels traced."""
+    from hrtgl import sweeps
+    from hrtgl.stages import dense as dense_stage
+    scene = load_scene(SCENES / "knot.toml")
+    psnr, traced = {}, {}
+    for walk in (False, True):
+        monkeypatch.setattr(dense_stage, "WALK_SURFACES", walk)
+        with Renderer(scene, sweeps.sweep_display(), ctx=ctx, views=16, view_size=(256, 192)) as r:
+            r.set_rig(viewing_angle=170.0)
+            assert r.method_impl("hrt").dense().walks_surfaces(r.cams) == walk
+            if not psnr:
+                truth = r.views(0, method="ecvir")
+            psnr[walk] = psnr_per_view(r.views(0), truth)
+            traced[walk] = r.dense_stats()["traced"]
+    far = [3, 7, 11, 12]
+    assert psnr[False][far].max() < 40.0 and psnr[False][12] < 32.0, psnr[False]
+    assert psnr[True][far].min() > 48.0, psnr[True]
+    assert (psnr[True] >= psnr[False] - 0.05).all(), (psnr[False], psnr[True])
+    assert traced[True] > traced[False]
+
+
 def test_background_on_a_pixel_centre_beside_a_silhouette_is_traced(ctx):
     """The knot at 30 degrees (16 views of 256x192, the failure sweeps' rig): the background
     moves exactly 12 pixels from view to view, so every background sample lands on a target

@@ -93,6 +93,8 @@ COVER_MARGIN = 2     # pixels those rectangles reach past the projected boxes (r
 FREE_ROW_MARGIN = 2   # pixels by which freespace.comp's per-row proven spans keep clear of their bounds (rounding)
 FREE_MARGIN = 0.01    # the free-space test's surface must lie this fraction behind the ray's farthest point in a column
 VERIFY_FILL_MARGIN = 0.02   # a verified fill's stretch of the ray starts this fraction nearer than its sample (> FREE_MARGIN)
+SURFACE_WALK_MARGIN = 0.012   # ... and a walked surface sample's (freespace.comp surface_walk: 2 % hid the knot's tube)
+SURFACE_WALK_SLOPE = math.tan(math.radians(10.0))   # views this far from their nearer reference walk its surface samples
 FILL_MODES = {name: i for i, name in enumerate(FILLS)}       # the shaders' FILL_MODE values
 RESOLVE_MODES = {name: i for i, name in enumerate(RESOLVES)}  # the shaders' RESOLVE_MODE values
 RESOLVE_WG = 64
@@ -134,7 +136,7 @@ def defines(**extra) -> dict:
         "TRACE_LISTING_FIRST": TRACE_LISTINGS["first"], "TRACE_LISTING_COUNT": TRACE_LISTINGS["count"],
         "TRACE_LISTING_AGAIN": TRACE_LISTINGS["again"],
         "EDGES_ALL": EDGES_OVERS["all"], "EDGES_SHOWN": EDGES_OVERS["shown"], "EDGES_OVER": EDGES_OVERS["all"],
-        "MATERIAL_MASK": f"{MATERIAL_MASK}u", "EDGE_LEFT_BIT": f"{EDGE_LEFT_BIT}u", "EDGE_RIGHT_BIT": f"{EDGE_RIGHT_BIT}u", "PHASE_EPS": float(PHASE_EPS), "FREE_INF": FREE_INF, "FREE_MARGIN": float(FREE_MARGIN), "VERIFY_FILL_MARGIN": float(VERIFY_FILL_MARGIN),
+        "MATERIAL_MASK": f"{MATERIAL_MASK}u", "EDGE_LEFT_BIT": f"{EDGE_LEFT_BIT}u", "EDGE_RIGHT_BIT": f"{EDGE_RIGHT_BIT}u", "PHASE_EPS": float(PHASE_EPS), "FREE_INF": FREE_INF, "FREE_MARGIN": float(FREE_MARGIN), "VERIFY_FILL_MARGIN": float(VERIFY_FILL_MARGIN), "SURFACE_WALK_MARGIN": float(SURFACE_WALK_MARGIN),
         "FILL_LINEAR": FILL_MODES["linear"], "FILL_BACKGROUND": FILL_MODES["background"],
         "SAME_SURFACE": float(SAME_SURFACE), "STRETCH_MAX": STRETCH_MAX, "RESAMPLE_SAME_SURFACE": float(RESAMPLE_SAME_SURFACE),
     }

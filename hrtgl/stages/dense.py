@@ -19,7 +19,7 @@ import numpy as np
 from .. import gl
 from ..cameras import warp_spans
 from ..errors import HrtglError
-from .common import (RESOLVE_MODES, BOUNDS_BLOCK, BOUNDS_SUPER, BOUNDS_BUFFER, COVER_BOXES, CRACK_SURFACE, EMPTYROWS_STEPS, FAR_DISPATCH_BUFFER, FILL_MODES, FREE_DISPATCH_BUFFER, FREE_ROWS_BUFFER, FREE_OCTETS_BUFFER, FREE_RECTS_BUFFER, FREE_COVER_BUFFER, FREE_SPACE_RANKS, FREE_SPACE_STEPS, HOLEFILL_PASSES, HOLEFILL_WG, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, REF_OF_RANK_BUFFER, REPROJECT_WG, UNIT_DEPTH_BOUNDS,
+from .common import (RESOLVE_MODES, BOUNDS_BLOCK, BOUNDS_SUPER, BOUNDS_BUFFER, COVER_BOXES, CRACK_SURFACE, EMPTYROWS_STEPS, FAR_DISPATCH_BUFFER, FILL_MODES, FREE_DISPATCH_BUFFER, FREE_ROWS_BUFFER, FREE_OCTETS_BUFFER, FREE_RECTS_BUFFER, FREE_COVER_BUFFER, FREE_SPACE_RANKS, FREE_SPACE_STEPS, HOLEFILL_PASSES, HOLEFILL_WG, SAME_SURFACE, KEY_IMAGE, LINK_IMAGE, REF_OF_RANK_BUFFER, REPROJECT_WG, SURFACE_WALK_SLOPE, UNIT_DEPTH_BOUNDS,
                      STATS_BUFFER, UNIT_DENSE_KEYS, UNIT_DENSE_LINKS, UNIT_REF_DEPTH, barrier, defines, run_groups,
                      buffer_texture_texels, set_camera, set_uniform, storage_block_entries, whole_cover)
 
@@ -38,6 +38,11 @@ FARWARP_WG = 16       # a workgroup per listed row: few invocations, each over s
 # prove are traced. The failure sweeps (16 views of 256x192): the knot at 170 degrees
 # 32.04 -> 38.95 dB pooled, deep at 30 degrees 60.22 -> 66.92; no configuration worse.
 VERIFY_FILLS = True
+# ... and so are the nearer reference's own surface samples, in the views that lie more
+# than SURFACE_WALK_SLOPE (of d_h) from it (freespace.comp surface_walk): there the target
+# sees, in front of them, what neither reference of the pair saw (the knot at 170 degrees,
+# the tube's near side). Measured in the sweeps (16 views of 256x192; how-it-works.md).
+WALK_SURFACES = True
 
 
 @dataclass(frozen=True)
@@ -181,7 +186,8 @@ class DenseViews:
             free = dict(extra, WG_X=HOLEFILL_WG, FREE_SPACE_RANKS=min(self.refs, FREE_SPACE_RANKS),
                         FREE_OCTET_CAPACITY=self.free_capacity, WG_ALL=HOLEFILL_WG, FREE_OCTET=FREE_OCTET,
                         ROW_OCTETS=row_octets, GROUP_OCTETS=FREE_TEST_OCTETS, COVER_BOXES=COVER_BOXES,
-                        VERIFY_FILLS=int(VERIFY_FILLS and trace_list is not None))   # (the row fill keeps its fills)
+                        VERIFY_FILLS=int(VERIFY_FILLS and trace_list is not None),   # (the row fill keeps its fills)
+                        WALK_SURFACES=int(self.walks_surfaces(cams)), SURFACE_WALK_SLOPE=float(SURFACE_WALK_SLOPE))
             self.freerows = programs.compute("freespace.comp", defines(**dict(free, FREE_SPACE_STEP=FREE_SPACE_STEPS["rows"])))
             self.freemark = programs.compute("freespace.comp", defines(**dict(free, WG_X=EMPTYROWS_WG, FREE_SPACE_STEP=FREE_SPACE_STEPS["mark"])))
             self.freesize = programs.compute("freespace.comp", defines(**dict(free, WG_X=1, FREE_SPACE_STEP=FREE_SPACE_STEPS["size"])))
@@ -212,6 +218,14 @@ class DenseViews:
                 continue
             set_uniform(prog, "ref_view", np.asarray(rig.ref_views, dtype=np.int32))
             set_uniform(prog, "warp_span", spans.astype(np.int32))
+
+    def walks_surfaces(self, cams) -> bool:
+        """Whether the free-space test walks the nearer reference's surface samples in some
+        view of this rig (WALK_SURFACES, traced only; freespace.comp walks_surfaces picks
+        the views): compiled out where none lies that far from its nearer reference, so
+        narrower rigs pay nothing for it (the seed's: 0.15 d_h at most)."""
+        return bool(WALK_SURFACES and self.trace_list is not None
+                    and (cams.nearer_reference_baselines() > SURFACE_WALK_SLOPE).any())
 
     def run(self, depth_glo: int, cams, timer, far_depth: float | None = None,
             cover: np.ndarray | None = None) -> None:
