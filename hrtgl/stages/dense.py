@@ -120,7 +120,8 @@ class DenseViews:
         also the farther ones, for the pixels the pair leaves without a sample; default all
         of them (with ``trace_list``, two at most: see self.far). ``free_space``: run the free-space test of background samples
         (depthbounds.comp, freespace.comp) before the hole fill, and with ``trace_list`` of the
-        other reference's fills too (VERIFY_FILLS). ``trace_list``: a
+        other reference's fills too (VERIFY_FILLS), and in the views far from their nearer
+        reference of its own surface samples (WALK_SURFACES, walks_surfaces). ``trace_list``: a
         stages.resolve.TraceList, for --resolve trace: the hole fill leaves the holes
         empty for edges.comp to list there (past its capacity, fill_overflow fills them)."""
         self.ctx = ctx
