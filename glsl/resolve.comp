@@ -10,7 +10,9 @@
 // count (rows of at most MAX_GROUPS workgroups: GL's least limit of a dispatch's x size),
 // and that of the overflow pass after it (holefill.comp), RESOLVE_STEP == RESOLVE_RAYS traces.
 // Before them, past the capacity, RESOLVE_OVERFLOW and RESOLVE_CUT choose again which listed
-// pixels are traced (common_trace_overflow.glsl).
+// pixels are traced (common_trace_overflow.glsl). After them, resolve_grow.comp lists a
+// second round and sizes its dispatch, and RESOLVE_RAYS traces it (grow_round: the entries
+// past the first round's).
 // The sample goes into the attribute array's layers past the references, at the pixel's
 // list slot (which its link holds), so shading reads it like any other sample. A textured
 // surface takes its texture colour as the rasterizer would sample it (common_hit_surface.glsl);
@@ -25,6 +27,9 @@ layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 layout(std430, binding = TRACE_LIST_BUFFER) buffer TraceList { uvec4 dispatch; };
 #include "common_trace_overflow.glsl"
 #endif
+// the second round (resolve_grow.comp): its workgroups, and where its entries start (the
+// first round's count, which the size step keeps)
+layout(std430, binding = GROW_BUFFER) buffer Grow { uvec4 grow_dispatch; uint grow_first; };
 #if RESOLVE_STEP == RESOLVE_OVERFLOW
 // After edges.comp's first listing, one invocation: past the capacity, the two more runs of
 // the listing that choose again what is traced (common_trace_overflow.glsl); none elsewhere.
@@ -51,6 +56,7 @@ layout(std430, binding = OVERFLOW_DISPATCH_BUFFER) writeonly buffer OverflowDisp
 void main() {
     dispatch.xyz = in_rows((min(dispatch.w, uint(TRACE_CAPACITY)) + uint(RESOLVE_WG) - 1u) / uint(RESOLVE_WG));
     overflow_dispatch = uvec4(in_rows(cut.x > uint(TRACE_CAPACITY) ? uint(OVERFLOW_GROUPS) : 0u), 0u);
+    grow_first = min(dispatch.w, uint(TRACE_CAPACITY));
 }
 #else
 
@@ -69,6 +75,7 @@ layout(rgba32ui, binding = ATTRIBUTE_IMAGE) uniform writeonly uimage2DArray trac
 uniform usampler2DArray ref_attributes;   // the same array: the references' layers are read
 uniform int ref_view[N_REFS];              // camera index of each reference
 uniform float px_per_unit;                 // W / w_zpp
+uniform bool grow_round;                   // the second round: the entries RESOLVE_GROW listed
 // dispatch: x, y, z = workgroups of this pass (RESOLVE_SIZE), w = pixels listed (may pass the capacity)
 // entries: each pixel's index in the dense views (common_pixel_index.glsl)
 layout(std430, binding = TRACE_LIST_BUFFER) readonly buffer TraceList { uvec4 dispatch; uint entries[]; };
@@ -96,7 +103,7 @@ vec3 texture_color_from_references(int n, ivec2 px, float z, vec3 fallback) {
 }
 
 void main() {
-    int i = int(list_invocation());
+    int i = int(list_invocation()) + (grow_round ? int(grow_first) : 0);
     if (i >= min(int(dispatch.w), TRACE_CAPACITY)) return;
     ivec3 g = index_pixel(entries[i], view_size);
     int view = g.z;

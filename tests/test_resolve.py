@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from helpers import MINIMAL_SCENE, SCENES, write_scene
+from hrtgl.display import load_display
 from hrtgl.errors import HrtglError
 from hrtgl.metrics import psnr_per_view
 from hrtgl.renderer import Renderer
@@ -254,7 +255,7 @@ def test_past_the_trace_capacity_holes_take_a_neighbours_sample(ctx, small_displ
         truth = r.views(0, method="ecvir")
         whole = r.views(0)
         full = psnr_per_view(whole, truth).mean()
-        listed = r.dense_stats()["traced"]
+        listed = r.dense_stats()["traced"] - r.dense_stats()["grown"]   # (the second round lists more)
         r.set_resolve("fill")
         fill = psnr_per_view(r.views(0), truth).mean()
     monkeypatch.setattr(hrt, "trace_layers", lambda *args, **kw: 1)
@@ -272,6 +273,7 @@ def test_past_the_trace_capacity_holes_take_a_neighbours_sample(ctx, small_displ
     # the rows chosen: the longest run of first rows whose listed pixels fit
     assert counts.sum() == listed == stats["traced"] + stats["untraced"]
     assert stats["traced"] == counts[:rows].sum() <= capacity < counts[:rows + 1].sum()
+    assert stats["grown"] == 0   # (no second round past the capacity)
     assert stats["untraced"] > 0 and not (keys == 0xFFFFFFFF).any()
     assert np.array_equal(runs[0], runs[1])
     # those rows as with no limit (views' rows top-down: dense row v * H + y is image row H - 1 - y)
@@ -577,6 +579,29 @@ def test_the_other_references_fills_are_verified(ctx, monkeypatch):
     assert psnr[True][6:10].min() > 35.0, psnr[True]
     assert (psnr[True] >= psnr[False] - 0.05).all(), (psnr[False], psnr[True])
     assert traced[True] > traced[False]
+
+
+def test_a_traced_surface_in_front_of_a_warped_neighbour_traces_it_too(ctx, monkeypatch):
+    """Deep at 24 views of 320x240 (seed-8k): at the edge of a pole the warped samples fell a
+    pixel short, and the pixel beside the pole's traced ones kept the wall behind it. The
+    trace's second round (stages/resolve.py TRACE_GROW, resolve_grow.comp) traces a warped
+    surface sample beside a traced hit in front of it: the worst view 56.85 -> 71.43 dB
+    against ECVIR (measured), 152 more pixels traced, none listed and left untraced."""
+    from hrtgl.stages import resolve
+    scene = load_scene(SCENES / "deep.toml")
+    psnr, stats = {}, {}
+    for grow in (False, True):
+        monkeypatch.setattr(resolve, "TRACE_GROW", grow)
+        with Renderer(scene, load_display("seed-8k"), ctx=ctx, views=24, view_size=(320, 240)) as r:
+            if not psnr:
+                truth = r.views(0, method="ecvir")
+            psnr[grow] = psnr_per_view(r.views(0), truth)
+            stats[grow] = r.dense_stats()
+    assert psnr[False].min() < 60.0, psnr[False]
+    assert psnr[True].min() > 68.0, psnr[True]
+    assert (psnr[True] >= psnr[False] - 0.05).all(), (psnr[False], psnr[True])
+    assert 0 < stats[True]["traced"] - stats[False]["traced"] < 1000, stats
+    assert stats[True]["untraced"] == stats[False]["untraced"] == 0, stats
 
 
 def test_far_views_walk_the_nearer_references_surface_samples(ctx, monkeypatch):

@@ -111,14 +111,15 @@ class HRT(Method):
     def dense_stats(self) -> dict[str, int]:
         """Pixels of the last frame no reference reached ('holes'), none could fill
         ('unfilled'), and with --resolve trace the pixels traced ('traced') and those past
-        the trace list's capacity that were filled instead ('untraced'); over all views."""
+        the trace list's capacity that were filled instead ('untraced'), and of the traced
+        those of the trace's second round ('grown': stages/resolve.py TRACE_GROW); over all views."""
         f = self.inputs
         name = self._dense_name(f.resolve, f.free_space)
         if name not in f.stages:
             raise HrtglError("no HRT frame has been rendered yet")
         stats = self.dense().stats()
         if f.resolve == "trace":
-            stats.update(TraceResolve.stats(self.dense()))
+            stats.update(self.resolver().stats(self.dense()))
         return stats
 
     def read_gbuffers(self) -> dict:

@@ -21,6 +21,7 @@ from ..viewmap import EPS as PHASE_EPS
 VIEW_BUFFER = 0
 RANK_BUFFER = 1
 REF_OF_RANK_BUFFER = 2
+GROW_BUFFER = 3    # resolve.comp: the trace's second round (RESOLVE_GROW), its workgroups and first entry
 STATS_BUFFER = 5
 BOUNDS_BUFFER = 6
 TRACE_LIST_BUFFER = 15   # (9..14: stages/trace.py's BVH and BRT buffers)
@@ -68,6 +69,7 @@ HOLEFILL_PASSES = {"rows": 0, "overflow": 1}   # holefill.comp's HOLEFILL_PASS v
 # resolve.comp's RESOLVE_STEP values: size the dispatch, trace; past the capacity, size the
 # listing's two more runs, and choose the rows listed again
 RESOLVE_STEPS = {"size": 0, "rays": 1, "overflow": 2, "cut": 3}
+GROW_STEPS = {"list": 0, "size": 1}   # resolve_grow.comp
 # edges.comp's runs of the listing (its uniform ``listing``): every frame's; past the
 # capacity, counting per row, then listing the rows chosen (glsl/common_trace_overflow.glsl)
 TRACE_LISTINGS = {"first": 0, "count": 1, "again": 2}
@@ -132,7 +134,7 @@ def defines(**extra) -> dict:
         "HOLEFILL_ROWS": HOLEFILL_PASSES["rows"], "HOLEFILL_OVERFLOW": HOLEFILL_PASSES["overflow"],
         "HOLEFILL_PASS": HOLEFILL_PASSES["rows"], "HOLE_LINKS": 1,
         "RESOLVE_SIZE": RESOLVE_STEPS["size"], "RESOLVE_RAYS": RESOLVE_STEPS["rays"], "MAX_GROUPS": MAX_GROUPS,
-        "RESOLVE_OVERFLOW": RESOLVE_STEPS["overflow"], "RESOLVE_CUT": RESOLVE_STEPS["cut"], "TRACE_OVERFLOW_BUFFER": TRACE_OVERFLOW_BUFFER,
+        "RESOLVE_OVERFLOW": RESOLVE_STEPS["overflow"], "RESOLVE_CUT": RESOLVE_STEPS["cut"], "GROW_LIST": GROW_STEPS["list"], "GROW_SIZE": GROW_STEPS["size"], "GROW_BUFFER": GROW_BUFFER, "TRACE_OVERFLOW_BUFFER": TRACE_OVERFLOW_BUFFER,
         "TRACE_LISTING_FIRST": TRACE_LISTINGS["first"], "TRACE_LISTING_COUNT": TRACE_LISTINGS["count"],
         "TRACE_LISTING_AGAIN": TRACE_LISTINGS["again"],
         "EDGES_ALL": EDGES_OVERS["all"], "EDGES_SHOWN": EDGES_OVERS["shown"], "EDGES_OVER": EDGES_OVERS["all"],

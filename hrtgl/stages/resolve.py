@@ -33,7 +33,7 @@ from ..rig import MAX_TEXTURE_BYTES, MAX_VIEWS
 from .dense import holefill_groups, same_surface_bins
 from .gbuffer import BYTES_PER_TEXEL
 from .geometry import project_rects
-from .common import (ATTRIBUTE_IMAGE, COVER_BOXES, CRACK_SURFACE, EDGES_OVERS, KEY_IMAGE, LINK_IMAGE, OVERFLOW_DISPATCH_BUFFER, RESOLVE_STEPS, RESOLVE_WG,
+from .common import (ATTRIBUTE_IMAGE, COVER_BOXES, CRACK_SURFACE, EDGES_OVERS, GROW_BUFFER, GROW_STEPS, KEY_IMAGE, LINK_IMAGE, OVERFLOW_DISPATCH_BUFFER, RESOLVE_STEPS, RESOLVE_WG,
                      SAME_SURFACE, TRACE_LIST_BUFFER, TRACE_LISTINGS, TRACE_OVERFLOW_BUFFER, UNIT_REF_ATTRIBUTES, UNIT_SHOWN, UNIT_UNSEEN_BOXES,
                      barrier, defines, groups_in_rows, set_camera, set_uniform, storage_block_entries)
 
@@ -53,6 +53,11 @@ CREASE_COS = 0.985  # cos 10 degrees: neighbouring reference samples whose norma
 SANDWICH_REACH = 4  # pixels either side edges.comp looks for one surface in front of a sample
 UNSEEN_MARGIN = 1e-3  # relative: a box must reach this far in front of a sample (the box of its own surface holds it)
 UNSEEN_STRIDE = 1 + 2 * COVER_BOXES   # texels a view of unseen_boxes: a header, then two a box
+# A second round of the trace (resolve.comp RESOLVE_GROW): the warped surface samples beside
+# a traced pixel whose hit lies in front of them. Deep at 24 views of 320x240: the worst
+# view 56.85 -> 71.43 dB against ECVIR, 152 more rays (measured by replacing those pixels
+# with BRT's; tests/test_resolve.py measures the shader).
+TRACE_GROW = True
 
 
 def frame_exit(x: np.ndarray, d: np.ndarray, w: int, guard: int) -> np.ndarray:
@@ -208,10 +213,6 @@ class TraceList:
         """Pixels the frame's listing listed (some past the capacity, maybe)."""
         return int(np.frombuffer(self.overflow.read(size=OVERFLOW_HEADER), np.uint32)[CUT_LISTED])
 
-    def traced(self) -> int:
-        """Pixels the frame traced: what the list holds (past the capacity, what was listed again)."""
-        return min(int(np.frombuffer(self.buffer.read(size=LIST_HEADER), np.uint32)[3]), self.capacity)
-
     def read_overflow(self) -> tuple[int, np.ndarray]:
         """Past the capacity, the rows listed again (0 .. rows - 1, rows v * H + y) and the
         pixels the counting run listed per row; 0 and zeros where nothing overflowed."""
@@ -245,6 +246,12 @@ class TraceResolve:
         self.overflow_prog = programs.compute("resolve.comp", defines(**dict(trace, WG_X=1, RESOLVE_STEP=RESOLVE_STEPS["overflow"])))
         self.cut_prog = programs.compute("resolve.comp", defines(**dict(trace, WG_X=1, RESOLVE_STEP=RESOLVE_STEPS["cut"])))
         near, far = cams.camera.near, cams.camera.far
+        # the second round: its listing, its size, and the first-round count the size step keeps
+        self.grow = TRACE_GROW
+        self.grow_prog = programs.compute("resolve_grow.comp", defines(**dict(
+            trace, GROW_STEP=GROW_STEPS["list"], SAME_SURFACE_BINS=same_surface_bins(layout, near, far, SAME_SURFACE))))
+        self.grow_size_prog = programs.compute("resolve_grow.comp", defines(**dict(trace, WG_X=1, GROW_STEP=GROW_STEPS["size"])))
+        self.grow_buffer = ctx.buffer(np.array([0, 1, 1, 0, 0, 0, 0, 0], np.uint32).tobytes())
         edges = dict(N_REFS=refs, WG_X=EDGES_WG, VIEW_W=w, VIEW_H=h, SAME_CENTRE=SAME_CENTRE,
                      SANDWICH_REACH=SANDWICH_REACH, SAME_SURFACE_BINS=same_surface_bins(layout, near, far, SAME_SURFACE),
                      CRACK_SURFACE_BINS=same_surface_bins(layout, near, far, CRACK_SURFACE),
@@ -339,16 +346,32 @@ class TraceResolve:
         gbuffers.attributes.bind_to_image(ATTRIBUTE_IMAGE, read=False, write=True)
         dense.trace_list.bind(self.prog)
         dense.trace_list.overflow_dispatch.bind_to_storage_buffer(OVERFLOW_DISPATCH_BUFFER)
+        self.grow_buffer.bind_to_storage_buffer(GROW_BUFFER)
         barrier(self.ctx, "storage")
         self.size_prog.run(1, 1, 1)
         barrier(self.ctx, "command", "storage", "image")
+        set_uniform(self.prog, "grow_round", False)
         self.prog.run_indirect(dense.trace_list.buffer, offset=0)
         barrier(self.ctx, "image", "texture")
+        if not self.grow:
+            return
+        # the second round: the neighbours the first one's hits show something in front of
+        dense.trace_list.bind(self.grow_prog)
+        set_uniform(self.grow_prog, "listing", TRACE_LISTINGS["first"])
+        self.grow_prog.run_indirect(dense.trace_list.buffer, offset=0)   # (the first round's workgroups)
+        barrier(self.ctx, "storage")
+        self.grow_size_prog.run(1, 1, 1)
+        barrier(self.ctx, "command", "storage")
+        set_uniform(self.prog, "grow_round", True)
+        self.prog.run_indirect(self.grow_buffer, offset=0)
+        barrier(self.ctx, "image", "texture")
 
-    @staticmethod
-    def stats(dense) -> dict[str, int]:
-        traced = dense.trace_list.traced()
-        return {"traced": traced, "untraced": dense.trace_list.listed() - traced}
+    def stats(self, dense) -> dict[str, int]:
+        """Pixels traced (both rounds), of them in the second round ('grown'), and listed but
+        not traced (past the capacity)."""
+        grow = np.frombuffer(self.grow_buffer.read(), np.uint32)
+        first, grown = int(grow[4]), int(grow[3]) if self.grow else 0   # (resolve_grow.comp)
+        return {"traced": first + grown, "grown": grown, "untraced": dense.trace_list.listed() - first}
 
     def release(self) -> None:
         if self.prog is not None:
@@ -356,6 +379,9 @@ class TraceResolve:
             self.programs.put(self.size_prog)
             self.programs.put(self.overflow_prog)
             self.programs.put(self.cut_prog)
+            self.programs.put(self.grow_prog)
+            self.programs.put(self.grow_size_prog)
+            self.grow_buffer.release()
             for prog in self.edges_progs.values():
                 self.programs.put(prog)
             self.programs.put(self.refedges)
