@@ -114,7 +114,8 @@ bool fills_other(uint key, uint ranked) {
 // sample (the key), over the stretch of the ray in front of it: with so wide a baseline
 // the target sees there what neither reference saw, where it warps that sample unseen
 // (the knot at 170 degrees, 16 views of 256x192: the tube's near side in front of its far
-// side). In nearer views that buys next to nothing, for a walk a surface pixel.
+// side). In nearer views it buys less for a walk a surface pixel (how-it-works.md: deep
+// at the seed rig, 61 % more a frame).
 bool walks_surfaces(int v) {
     return WALK_SURFACES != 0
         && abs(view_offset(v) - view_offset(ref_view[ref_of_rank[v * N_REFS]])) > SURFACE_WALK_SLOPE * zero_parallax;

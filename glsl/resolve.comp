@@ -75,7 +75,7 @@ layout(rgba32ui, binding = ATTRIBUTE_IMAGE) uniform writeonly uimage2DArray trac
 uniform usampler2DArray ref_attributes;   // the same array: the references' layers are read
 uniform int ref_view[N_REFS];              // camera index of each reference
 uniform float px_per_unit;                 // W / w_zpp
-uniform bool grow_round;                   // the second round: the entries RESOLVE_GROW listed
+uniform bool grow_round;                   // the second round: the entries resolve_grow.comp listed
 // dispatch: x, y, z = workgroups of this pass (RESOLVE_SIZE), w = pixels listed (may pass the capacity)
 // entries: each pixel's index in the dense views (common_pixel_index.glsl)
 layout(std430, binding = TRACE_LIST_BUFFER) readonly buffer TraceList { uvec4 dispatch; uint entries[]; };

@@ -21,7 +21,7 @@ from ..viewmap import EPS as PHASE_EPS
 VIEW_BUFFER = 0
 RANK_BUFFER = 1
 REF_OF_RANK_BUFFER = 2
-GROW_BUFFER = 3    # resolve.comp: the trace's second round (RESOLVE_GROW), its workgroups and first entry
+GROW_BUFFER = 3    # resolve_grow.comp -> resolve.comp: the trace's second round, its workgroups, pixels and first entry
 STATS_BUFFER = 5
 BOUNDS_BUFFER = 6
 TRACE_LIST_BUFFER = 15   # (9..14: stages/trace.py's BVH and BRT buffers)
