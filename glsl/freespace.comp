@@ -213,13 +213,11 @@ void main() {
     bool verify_fill = fills_other(key, ranked);
     bool verify_surface = surface_walk(key, walk);
     float t_start = 0.0;
-    if (verify_fill) {
-        float z_fill = ref_z(int(ref_of_rank[g.z * N_REFS + 1]), min(int(key_x(ranked)), ref_size.x - 1), g.y);
-        t_start = zero_parallax / z_fill * (1.0 + VERIFY_FILL_MARGIN);
-    }
-    if (verify_surface) {
-        float z_key = ref_z(key_ref(key), min(int(key_x(key)), ref_size.x - 1), g.y);
-        t_start = zero_parallax / z_key * (1.0 + SURFACE_WALK_MARGIN);
+    if (verify_fill || verify_surface) {   // the sample's own depth, in its reference
+        int r = verify_surface ? key_ref(key) : int(ref_of_rank[g.z * N_REFS + 1]);
+        uint sample_key = verify_surface ? key : ranked;
+        float z_sample = ref_z(r, min(int(key_x(sample_key)), ref_size.x - 1), g.y);
+        t_start = zero_parallax / z_sample * (1.0 + (verify_surface ? SURFACE_WALK_MARGIN : VERIFY_FILL_MARGIN));
     }
     if (ray_seen_from(g.z, g.x, g.y, t_start)) return;
     if (verify_surface) {

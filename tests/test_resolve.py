@@ -555,6 +555,25 @@ def test_a_pole_beside_the_cameras_is_traced_where_no_reference_vouches(ctx, ang
     assert p[list(views)].min() > 36.0, p
 
 
+def views_without_and_with(ctx, monkeypatch, module, flag, scene, display, angle=None, check=None, **rig):
+    """HRT with ``module.flag`` False, then True (read as the stages are made): per-view PSNR
+    against ECVIR and dense_stats, each keyed by the flag; ``angle``: the viewing angle set
+    first; ``check(renderer, flag)``: called on each renderer before it renders."""
+    psnr, stats = {}, {}
+    for on in (False, True):
+        monkeypatch.setattr(module, flag, on)
+        with Renderer(scene, display, ctx=ctx, **rig) as r:
+            if angle is not None:
+                r.set_rig(viewing_angle=angle)
+            if check is not None:
+                check(r, on)
+            if not psnr:
+                truth = r.views(0, method="ecvir")
+            psnr[on] = psnr_per_view(r.views(0), truth)
+            stats[on] = r.dense_stats()
+    return psnr, stats
+
+
 def test_the_other_references_fills_are_verified(ctx, monkeypatch):
     """The knot at 170 degrees: between references 5 and 10, view 8 shows in patches inside
     the knot a surface that reference 5 saw behind a part of the tube, where reference 10 (the
@@ -565,20 +584,12 @@ def test_the_other_references_fills_are_verified(ctx, monkeypatch):
     (measured), with more pixels traced."""
     from hrtgl import sweeps
     from hrtgl.stages import dense as dense_stage
-    scene = load_scene(SCENES / "knot.toml")
-    psnr, traced = {}, {}
-    for verify in (False, True):
-        monkeypatch.setattr(dense_stage, "VERIFY_FILLS", verify)
-        with Renderer(scene, sweeps.sweep_display(), ctx=ctx, views=16, view_size=(256, 192)) as r:
-            r.set_rig(viewing_angle=170.0)
-            if not psnr:
-                truth = r.views(0, method="ecvir")
-            psnr[verify] = psnr_per_view(r.views(0), truth)
-            traced[verify] = r.dense_stats()["traced"]
+    psnr, stats = views_without_and_with(ctx, monkeypatch, dense_stage, "VERIFY_FILLS", load_scene(SCENES / "knot.toml"),
+                                         sweeps.sweep_display(), angle=170.0, views=16, view_size=(256, 192))
     assert psnr[False][8] < 30.0, psnr[False]
     assert psnr[True][6:10].min() > 35.0, psnr[True]
     assert (psnr[True] >= psnr[False] - 0.05).all(), (psnr[False], psnr[True])
-    assert traced[True] > traced[False]
+    assert stats[True]["traced"] > stats[False]["traced"]
 
 
 def test_a_traced_surface_in_front_of_a_warped_neighbour_traces_it_too(ctx, monkeypatch):
@@ -588,15 +599,8 @@ def test_a_traced_surface_in_front_of_a_warped_neighbour_traces_it_too(ctx, monk
     surface sample beside a traced hit in front of it: the worst view 56.85 -> 71.43 dB
     against ECVIR (measured), 152 more pixels traced, none listed and left untraced."""
     from hrtgl.stages import resolve
-    scene = load_scene(SCENES / "deep.toml")
-    psnr, stats = {}, {}
-    for grow in (False, True):
-        monkeypatch.setattr(resolve, "TRACE_GROW", grow)
-        with Renderer(scene, load_display("seed-8k"), ctx=ctx, views=24, view_size=(320, 240)) as r:
-            if not psnr:
-                truth = r.views(0, method="ecvir")
-            psnr[grow] = psnr_per_view(r.views(0), truth)
-            stats[grow] = r.dense_stats()
+    psnr, stats = views_without_and_with(ctx, monkeypatch, resolve, "TRACE_GROW", load_scene(SCENES / "deep.toml"),
+                                         load_display("seed-8k"), views=24, view_size=(320, 240))
     assert psnr[False].min() < 60.0, psnr[False]
     assert psnr[True].min() > 68.0, psnr[True]
     assert (psnr[True] >= psnr[False] - 0.05).all(), (psnr[False], psnr[True])
@@ -613,22 +617,18 @@ def test_far_views_walk_the_nearer_references_surface_samples(ctx, monkeypatch):
     worse, more pixels traced."""
     from hrtgl import sweeps
     from hrtgl.stages import dense as dense_stage
-    scene = load_scene(SCENES / "knot.toml")
-    psnr, traced = {}, {}
-    for walk in (False, True):
-        monkeypatch.setattr(dense_stage, "WALK_SURFACES", walk)
-        with Renderer(scene, sweeps.sweep_display(), ctx=ctx, views=16, view_size=(256, 192)) as r:
-            r.set_rig(viewing_angle=170.0)
-            assert r.method_impl("hrt").dense().walks_surfaces(r.cams) == walk
-            if not psnr:
-                truth = r.views(0, method="ecvir")
-            psnr[walk] = psnr_per_view(r.views(0), truth)
-            traced[walk] = r.dense_stats()["traced"]
+    walks = {}
+
+    def walks_here(r, on):
+        walks[on] = r.method_impl("hrt").dense().walks_surfaces(r.cams)
+    psnr, stats = views_without_and_with(ctx, monkeypatch, dense_stage, "WALK_SURFACES", load_scene(SCENES / "knot.toml"),
+                                         sweeps.sweep_display(), angle=170.0, check=walks_here, views=16, view_size=(256, 192))
+    assert walks == {False: False, True: True}
     far = [3, 7, 11, 12]
     assert psnr[False][far].max() < 40.0 and psnr[False][12] < 32.0, psnr[False]
     assert psnr[True][far].min() > 48.0, psnr[True]
     assert (psnr[True] >= psnr[False] - 0.05).all(), (psnr[False], psnr[True])
-    assert traced[True] > traced[False]
+    assert stats[True]["traced"] > stats[False]["traced"]
 
 
 def test_background_on_a_pixel_centre_beside_a_silhouette_is_traced(ctx):
