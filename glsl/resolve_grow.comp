@@ -1,10 +1,12 @@
 #version 430
 // Stage 2c, --resolve trace, after resolve.comp's first round: the trace's second round. The
-// warped surface samples beside a traced pixel whose hit lies in front of them are listed
-// for resolve.comp to trace too (grow_round): what the trace found there, no reference put
-// in the dense view, and it may reach over the neighbour as well (the edge of one of deep's
-// poles, whose warped samples fell a pixel short of it, showed the wall beside its traced
-// pixels). GROW_STEP == GROW_LIST: one invocation per pixel the first round traced
+// warped samples beside a traced pixel whose hit lies in front of them, surface or
+// background, are listed for resolve.comp to trace too (grow_round): what the trace found
+// there, no reference put in the dense view, and it may reach over the neighbour as well
+// (the edge of one of deep's poles, whose warped samples fell a pixel short of it, showed
+// the wall beside its traced pixels; at 120 degrees, 16 views of 256x192, a pole that no
+// reference put in view 7 showed the sky in a column beside its traced pixels, where the
+// pair's depth proved the rays free: the view 32.80 -> 44.67 dB, 113 more rays). GROW_STEP == GROW_LIST: one invocation per pixel the first round traced
 // (dispatched as that round was), reading keys, writing none, so that what it lists does
 // not depend on the order of invocations; GROW_STEP == GROW_SIZE: one invocation, the
 // second round's dispatch from the count (none past the list's capacity).
@@ -28,7 +30,9 @@ void main() {
 #else
 layout(r32ui, binding = KEY_IMAGE) uniform coherent uimage2DArray dense_keys;
 
-bool warped_surface(uint key) { return key != EMPTY_KEY && key_x(key) != X_MASK && key_depth(key) != DEPTH_MAX; }
+// A sample the warp put here, surface or background (a hole is EMPTY_KEY; a traced pixel,
+// hit or miss, has X_MASK for its column)
+bool warped_sample(uint key) { return key != EMPTY_KEY && key_x(key) != X_MASK; }
 
 void main() {
     uint i = list_invocation();
@@ -40,7 +44,7 @@ void main() {
         ivec3 n = g + ivec3(s, 0, 0);
         if (n.x < 0 || n.x >= VIEW_W) continue;
         uint nk = imageLoad(dense_keys, n).r;
-        if (!warped_surface(nk) || !in_front(key, nk)) continue;
+        if (!warped_sample(nk) || !in_front(key, nk)) continue;
         // between two such traced pixels, the one on its right lists it (once)
         uint beyond = n.x + 1 < VIEW_W ? imageLoad(dense_keys, n + ivec3(1, 0, 0)).r : EMPTY_KEY;
         if (s == 1 && key_traced(beyond) && in_front(beyond, nk)) continue;

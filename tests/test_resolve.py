@@ -608,6 +608,23 @@ def test_a_traced_surface_in_front_of_a_warped_neighbour_traces_it_too(ctx, monk
     assert stats[True]["untraced"] == stats[False]["untraced"] == 0, stats
 
 
+def test_background_beside_a_traced_hit_in_front_of_it_is_traced_too(ctx, monkeypatch):
+    """Deep at 120 degrees (16 views of 256x192, the failure sweeps' rig): in view 7 a pole
+    that no reference put in the dense view shows the sky in a column beside its traced
+    pixels, where the pair's depth proved the rays free. The trace's second round
+    (resolve_grow.comp) takes a warped background sample beside a traced hit as it takes a
+    surface one: view 7 at 32.80 dB when it took surface samples alone, 56.4 with background
+    too (measured), the worst view 44.67 dB, 113 more rays."""
+    from hrtgl import sweeps
+    from hrtgl.stages import resolve
+    psnr, stats = views_without_and_with(ctx, monkeypatch, resolve, "TRACE_GROW", load_scene(SCENES / "deep.toml"),
+                                         sweeps.sweep_display(), angle=120.0, views=16, view_size=(256, 192))
+    assert psnr[False][7] < 34.0, psnr[False]
+    assert psnr[True][7] > 50.0 and psnr[True].min() > 42.0, psnr[True]
+    assert (psnr[True] >= psnr[False] - 0.05).all(), (psnr[False], psnr[True])
+    assert 0 < stats[True]["grown"] < 1000, stats
+
+
 def test_far_views_walk_the_nearer_references_surface_samples(ctx, monkeypatch):
     """The knot at 170 degrees: in the views two from their nearer reference, that reference
     saw the far side of the tube where the target sees its near side in front of it, which

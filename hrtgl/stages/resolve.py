@@ -53,9 +53,11 @@ CREASE_COS = 0.985  # cos 10 degrees: neighbouring reference samples whose norma
 SANDWICH_REACH = 4  # pixels either side edges.comp looks for one surface in front of a sample
 UNSEEN_MARGIN = 1e-3  # relative: a box must reach this far in front of a sample (the box of its own surface holds it)
 UNSEEN_STRIDE = 1 + 2 * COVER_BOXES   # texels a view of unseen_boxes: a header, then two a box
-# A second round of the trace (glsl/resolve_grow.comp): the warped surface samples beside
-# a traced pixel whose hit lies in front of them. Deep at 24 views of 320x240: the worst
-# view 56.85 -> 71.43 dB against ECVIR, 152 more rays (tests/test_resolve.py).
+# A second round of the trace (glsl/resolve_grow.comp): the warped samples, surface or
+# background, beside a traced pixel whose hit lies in front of them. Deep at 24 views of
+# 320x240: the worst view 56.85 -> 71.43 dB against ECVIR, 152 more rays; at 120 degrees,
+# 16 views of 256x192, view 7 32.80 -> 56.4 dB once it takes background samples too
+# (tests/test_resolve.py).
 TRACE_GROW = True
 
 
