@@ -1,19 +1,31 @@
-// Stage 4's subpixel -> view map (paper Eq. 11; hrtgl/display.py explains the tables).
-// Subpixel column k counts 0 .. 3 * panel width - 1, row l counts from the top.
-// The two phase tables are one RGB32F texture (stages/interleave.py PanelMap): row 0, at
-// panel column x, the column terms of its three subpixels k = 3 x + i; row 1, at l, the
-// row term (r). On llvmpipe a storage-buffer load whose index differs across lanes is a
-// loop over the lanes: the tables as storage buffers (a load per subpixel) and an integer %
-// had ECVIR's interleave of 24 views of 320x240 onto the 8K panel at 445-506 ms, this at
-// 267-314 (alternating runs; the same pass writing a constant: 51 ms).
-uniform sampler2D panel_phases;
+// Stage 4's subpixel -> view map (paper Eq. 11; hrtgl/viewmap.py Display.phase_tables).
+// Subpixel column k counts 0 .. 3 * panel width - 1, row l counts from the top. The column
+// term frac(a k + c) and the row term frac(b l) are computed here in double precision, as
+// phase_tables computes them in numpy (a product, then a sum: `precise` keeps the two
+// roundings apart, where a fused multiply-add would round once), then rounded to float as
+// that table is before the two are added: the same view for every subpixel (tested against
+// Display.view_map on a Looking Glass calibration with an offset, reversed subpixels and
+// inverted views). Read from a table texture instead (RGB32F: a column's three terms and
+// a row's), the two fetches cost more than this arithmetic on llvmpipe: ECVIR's interleave
+// of 24 views of 320x240 onto the 8K panel 199.8 -> 162.6 ms (tools/glsl_ab.py, 7 rounds,
+// the panel identical; seed-8k's coefficients written in as constants: 145.9). (Storage-buffer tables and an integer
+// % had cost 445-506 ms: on llvmpipe a storage-buffer load whose index differs across
+// lanes is a loop over the lanes.)
+uniform double phase_a;          // Display.phase_a, phase_b, phase_c
+uniform double phase_b;
+uniform double phase_c;
+uniform ivec3 subpixel_order;    // Display.subpixel_order: k = 3 x + subpixel_order[i]
 uniform ivec2 panel_size;
 uniform int panel_views;
 uniform bool invert_views;
 
 // The views of the three subpixels of panel column x in row l.
 ivec3 subpixel_views(int x, int l) {
-    vec3 phase = fract(texelFetch(panel_phases, ivec2(x, 0), 0).rgb + texelFetch(panel_phases, ivec2(l, 1), 0).r);
+    precise dvec3 k = dvec3(ivec3(3 * x) + subpixel_order) * phase_a + phase_c;
+    precise double r = double(l) * phase_b;
+    precise dvec3 col = k - floor(k);   // (numpy's mod by 1: the same value, rounded once)
+    precise double row = r - floor(r);
+    vec3 phase = fract(vec3(col) + float(row));
     if (invert_views) phase = 1.0 - phase;
     // floor(phase * N + PHASE_EPS) lies in [0, N], N standing for view 0: a compare, where
     // an integer % (per lane on llvmpipe, which has no vector division) cost 60 ms

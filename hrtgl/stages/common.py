@@ -51,7 +51,6 @@ UNIT_DENSE_KEYS = 3
 UNIT_DENSE_LINKS = 4
 UNIT_SHOWN = 2        # the shown-sample mask (stages/shown.py), read where the trace is listed
 UNIT_VIEW_COLORS = 5
-UNIT_PANEL_PHASES = 7   # stage 4's phase tables (stages/interleave.py PanelMap)
 UNIT_DIFFUSE_MAP = 6   # a textured part's base colour (HAS_DIFFUSE_TEXTURE programs)
 UNIT_REF_COLOR = 6  # DIBR: the shaded reference views
 UNIT_DEPTH_BOUNDS = 6   # the free-space test's depth bounds (stages/dense.py: bound before its passes)

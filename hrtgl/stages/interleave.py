@@ -1,44 +1,37 @@
 """Stage 4: the subpixel -> view map (Eq. 11) on the GPU, and interleaving of colour views.
 
-The map's tables (hrtgl/viewmap.py) are uploaded once per display, as one texture; the fused
+The map (hrtgl/viewmap.py) is passed as the display's phase coefficients; the fused
 HRT pass (shade.py) and the colour interleave pass here both read them
 through glsl/common_interleave.glsl. PanelTarget is the offscreen panel that
 the Renderer and the quilt interleaver draw into and read back.
 """
 from __future__ import annotations
 
-import moderngl
 import numpy as np
 
 from ..gl import release_framebuffer
-from .common import UNIT_PANEL_PHASES, UNIT_VIEW_COLORS, defines, set_uniform
+from .common import UNIT_VIEW_COLORS, defines, set_uniform
 
 
 class PanelMap:
-    """The display's phase tables as one texture (glsl/common_interleave.glsl), plus the
-    uniforms that go with them."""
+    """The display's subpixel -> view map (Eq. 11) as the uniforms of
+    glsl/common_interleave.glsl, which computes each subpixel's phase from them as
+    Display.phase_tables does (in double precision; no table texture)."""
 
     def __init__(self, ctx, display):
         self.display = display
-        col, row = display.phase_tables()
-        w, h = display.size
-        table = np.zeros((2, max(w, h), 3), dtype=np.float32)
-        table[0, :w] = col.astype(np.float32).reshape(w, 3)   # panel column x: its 3 subpixels
-        table[1, :h, 0] = row.astype(np.float32)
-        self.texture = ctx.texture((table.shape[1], 2), 3, table.tobytes(), dtype="f4")
-        self.texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
 
     def bind(self, prog, n_views: int) -> None:
-        self.texture.use(UNIT_PANEL_PHASES)
-        set_uniform(prog, "panel_phases", UNIT_PANEL_PHASES)
-        set_uniform(prog, "panel_size", self.display.size)
+        d = self.display
+        for name, value in (("phase_a", d.phase_a), ("phase_b", d.phase_b), ("phase_c", d.phase_c)):
+            set_uniform(prog, name, float(value))
+        set_uniform(prog, "subpixel_order", tuple(int(i) for i in d.subpixel_order))
+        set_uniform(prog, "panel_size", d.size)
         set_uniform(prog, "panel_views", int(n_views))
-        set_uniform(prog, "invert_views", bool(self.display.invert))
+        set_uniform(prog, "invert_views", bool(d.invert))
 
     def release(self):
-        if self.texture is not None:
-            self.texture.release()
-            self.texture = None
+        pass
 
 
 class PanelTarget:
