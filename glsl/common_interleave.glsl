@@ -8,9 +8,9 @@
 // inverted views). Read from a table texture instead (RGB32F: a column's three terms and
 // a row's), the two fetches cost more than this arithmetic on llvmpipe: ECVIR's interleave
 // of 24 views of 320x240 onto the 8K panel 199.8 -> 162.6 ms (tools/glsl_ab.py, 7 rounds,
-// the panel identical; seed-8k's coefficients written in as constants: 145.9). (Storage-buffer tables and an integer
-// % had cost 445-506 ms: on llvmpipe a storage-buffer load whose index differs across
-// lanes is a loop over the lanes.)
+// the panel identical; seed-8k's coefficients written in as constants: 145.9). (Storage-
+// buffer tables and an integer % had cost 445-506 ms: on llvmpipe a storage-buffer load
+// whose index differs across lanes is a loop over the lanes.)
 uniform double phase_a;          // Display.phase_a, phase_b, phase_c
 uniform double phase_b;
 uniform double phase_c;

@@ -613,8 +613,9 @@ def test_background_beside_a_traced_hit_in_front_of_it_is_traced_too(ctx, monkey
     that no reference put in the dense view shows the sky in a column beside its traced
     pixels, where the pair's depth proved the rays free. The trace's second round
     (resolve_grow.comp) takes a warped background sample beside a traced hit as it takes a
-    surface one: view 7 at 32.80 dB when it took surface samples alone, 56.4 with background
-    too (measured), the worst view 44.67 dB, 113 more rays."""
+    surface one: view 7 below 34 dB without the second round, 32.80 with it taking surface
+    samples alone, 56.4 with background samples too (measured), the worst view 44.67 dB,
+    113 more rays than surface samples alone."""
     from hrtgl import sweeps
     from hrtgl.stages import resolve
     psnr, stats = views_without_and_with(ctx, monkeypatch, resolve, "TRACE_GROW", load_scene(SCENES / "deep.toml"),
