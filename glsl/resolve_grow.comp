@@ -8,9 +8,9 @@
 // reference put in view 7 showed the sky in a column beside its traced pixels, where the
 // pair's depth proved the rays free: that view 32.80 -> 56.4 dB once background samples
 // are taken too, 113 more rays). GROW_STEP == GROW_LIST: one invocation per pixel the first
-// round traced (dispatched as that round was), reading keys, writing none, so that what it lists does
-// not depend on the order of invocations; GROW_STEP == GROW_SIZE: one invocation, the
-// second round's dispatch from the count (none past the list's capacity).
+// round traced (dispatched as that round was), reading keys, writing none, so that what it
+// lists does not depend on the order of invocations; GROW_STEP == GROW_SIZE: one invocation,
+// the second round's dispatch from the count (none past the list's capacity).
 layout(local_size_x = WG_X, local_size_y = 1, local_size_z = 1) in;
 
 #include "common_list_dispatch.glsl"
