@@ -142,7 +142,7 @@ class QuiltInterleaver:
         self.colors = None
         self.shape = None
         self.target = None   # the PanelTarget panel() draws into, made on first use
-        self.panel_map = PanelMap(ctx, display)
+        self.panel_map = PanelMap(display)
         self.inter = ColorInterleave(ctx, self.programs)
 
     def upload(self, views: np.ndarray) -> None:

@@ -113,7 +113,7 @@ class Renderer:
         try:
             _make_current(self.ctx)   # a ctx passed in may not be the current one
             self.geometry = SceneGeometry(self.ctx, scene, meshes)
-            self.panel_map = PanelMap(self.ctx, display)
+            self.panel_map = PanelMap(display)
             self.set_rig(rig if rig is not None else resolve_rig(scene, display, **rig_overrides))
             check_in_view(scene, self.geometry.meshes, self.cams)   # a clear error, not a blank panel
             self.method_impl(method).check()                        # and before the first frame

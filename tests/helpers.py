@@ -138,7 +138,7 @@ def render_map(ctx, display, n):
     data[..., :3] = np.arange(n, dtype=np.uint8)[:, None, None, None]
     colors = ctx.texture_array((w, h, n), 4, data.tobytes())
     colors.filter = (0x2600, 0x2600)
-    panel_map = PanelMap(ctx, display)
+    panel_map = PanelMap(display)
     inter = ColorInterleave(ctx, programs)
     rb = ctx.renderbuffer(display.size, 4)
     fbo = ctx.framebuffer([rb])

@@ -18,7 +18,7 @@ class PanelMap:
     glsl/common_interleave.glsl, which computes each subpixel's phase from them as
     Display.phase_tables does (in double precision; no table texture)."""
 
-    def __init__(self, ctx, display):
+    def __init__(self, display):
         self.display = display
 
     def bind(self, prog, n_views: int) -> None:
@@ -31,7 +31,7 @@ class PanelMap:
         set_uniform(prog, "invert_views", bool(d.invert))
 
     def release(self):
-        pass
+        pass   # (it holds no GL object; owners release it with their others)
 
 
 class PanelTarget:

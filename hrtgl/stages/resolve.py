@@ -247,14 +247,14 @@ class TraceResolve:
         self.overflow_prog = programs.compute("resolve.comp", defines(**dict(trace, WG_X=1, RESOLVE_STEP=RESOLVE_STEPS["overflow"])))
         self.cut_prog = programs.compute("resolve.comp", defines(**dict(trace, WG_X=1, RESOLVE_STEP=RESOLVE_STEPS["cut"])))
         near, far = cams.camera.near, cams.camera.far
+        same_bins = same_surface_bins(layout, near, far, SAME_SURFACE)
         # the second round: its listing, its size, and the first-round count the size step keeps
         self.grow = TRACE_GROW
-        self.grow_prog = programs.compute("resolve_grow.comp", defines(**dict(
-            trace, GROW_STEP=GROW_STEPS["list"], SAME_SURFACE_BINS=same_surface_bins(layout, near, far, SAME_SURFACE))))
+        self.grow_prog = programs.compute("resolve_grow.comp", defines(**dict(trace, GROW_STEP=GROW_STEPS["list"], SAME_SURFACE_BINS=same_bins)))
         self.grow_size_prog = programs.compute("resolve_grow.comp", defines(**dict(trace, WG_X=1, GROW_STEP=GROW_STEPS["size"])))
         self.grow_buffer = ctx.buffer(np.array([0, 1, 1, 0, 0, 0, 0, 0], np.uint32).tobytes())
         edges = dict(N_REFS=refs, WG_X=EDGES_WG, VIEW_W=w, VIEW_H=h, SAME_CENTRE=SAME_CENTRE,
-                     SANDWICH_REACH=SANDWICH_REACH, SAME_SURFACE_BINS=same_surface_bins(layout, near, far, SAME_SURFACE),
+                     SANDWICH_REACH=SANDWICH_REACH, SAME_SURFACE_BINS=same_bins,
                      CRACK_SURFACE_BINS=same_surface_bins(layout, near, far, CRACK_SURFACE),
                      UNSEEN_STRIDE=UNSEEN_STRIDE, UNSEEN_MARGIN=float(UNSEEN_MARGIN),
                      **layout.defines(), **trace_list.defines())
